@@ -1,0 +1,1 @@
+//! Acceleration structures: the bounding volume hierarchy.

@@ -1,0 +1,265 @@
+//! Compiler-style diagnostics: `file:line:col: error|warning: message`, the
+//! offending source line and a caret under the column (SPEC section 6).
+//!
+//! Readers record positions as byte spans into a [`SourceMap`]; line and
+//! column are only computed when a diagnostic is printed, so the hot parsing
+//! loops never count lines.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Index of a file in a [`SourceMap`].
+pub type FileId = u32;
+
+/// A byte range inside one source file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Span {
+    pub file: FileId,
+    pub start: u32,
+    pub end: u32,
+}
+
+impl Span {
+    pub fn new(file: FileId, start: usize, end: usize) -> Span {
+        let clamp = |v: usize| v.min(u32::MAX as usize) as u32;
+        Span {
+            file,
+            start: clamp(start),
+            end: clamp(end.max(start)),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Warning,
+    Error,
+}
+
+impl Severity {
+    fn label(self) -> &'static str {
+        match self {
+            Severity::Warning => "warning",
+            Severity::Error => "error",
+        }
+    }
+}
+
+/// One problem found in the input. `span` is `None` for problems that belong
+/// to a whole file or to no file (a missing top-level file, say).
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub message: String,
+    pub span: Option<Span>,
+    /// Path shown when there is no span (e.g. a file that could not be read).
+    pub path: Option<PathBuf>,
+    pub notes: Vec<String>,
+}
+
+impl Diagnostic {
+    pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            message: message.into(),
+            span: Some(span),
+            path: None,
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn warning(span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(span, message)
+        }
+    }
+
+    /// An error about a whole file (cannot be read, unknown format, ...).
+    pub fn file_error(path: &Path, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            message: message.into(),
+            span: None,
+            path: Some(path.to_path_buf()),
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
+        self.notes.push(note.into());
+        self
+    }
+}
+
+/// A loaded source file. Binary files (PLY) are kept as bytes too; their
+/// diagnostics show a byte offset's line lossily.
+pub struct SourceFile {
+    pub path: PathBuf,
+    pub bytes: Arc<[u8]>,
+}
+
+/// All files read while loading one scene, so spans can be printed later.
+#[derive(Default)]
+pub struct SourceMap {
+    files: Vec<SourceFile>,
+}
+
+impl SourceMap {
+    pub fn add(&mut self, path: PathBuf, bytes: Arc<[u8]>) -> FileId {
+        self.files.push(SourceFile { path, bytes });
+        (self.files.len() - 1) as FileId
+    }
+
+    pub fn file(&self, id: FileId) -> &SourceFile {
+        &self.files[id as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// 1-based line and column (in characters) of a byte offset.
+    pub fn line_col(&self, span: Span) -> (usize, usize) {
+        let bytes = &self.file(span.file).bytes;
+        let at = (span.start as usize).min(bytes.len());
+        let line_start = bytes[..at]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |p| p + 1);
+        let line = 1 + bytes[..line_start].iter().filter(|&&b| b == b'\n').count();
+        let col = 1 + String::from_utf8_lossy(&bytes[line_start..at])
+            .chars()
+            .count();
+        (line, col)
+    }
+
+    /// Formats a diagnostic as a compiler would:
+    ///
+    /// ```text
+    /// scene.ray:12:5: error: expected a number for the sphere radius, found `#group_end`
+    ///    12 | #shape_sphere 0 1 2 3 #group_end
+    ///       |                       ^^^^^^^^^^
+    /// ```
+    pub fn render(&self, d: &Diagnostic) -> String {
+        let mut out = String::new();
+        match d.span {
+            Some(span) if (span.file as usize) < self.files.len() => {
+                let file = self.file(span.file);
+                let (line, col) = self.line_col(span);
+                let _ = writeln!(
+                    out,
+                    "{}:{}:{}: {}: {}",
+                    file.path.display(),
+                    line,
+                    col,
+                    d.severity.label(),
+                    d.message
+                );
+                let bytes = &file.bytes;
+                let start = (span.start as usize).min(bytes.len());
+                let line_start = bytes[..start]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |p| p + 1);
+                let line_end = bytes[start..]
+                    .iter()
+                    .position(|&b| b == b'\n')
+                    .map_or(bytes.len(), |p| start + p);
+                let raw = String::from_utf8_lossy(&bytes[line_start..line_end]);
+                let text: String = raw
+                    .trim_end_matches('\r')
+                    .chars()
+                    .map(|c| if c == '\t' { ' ' } else { c })
+                    .take(200)
+                    .collect();
+                let end = (span.end as usize).clamp(start, line_end);
+                let width = String::from_utf8_lossy(&bytes[start..end])
+                    .chars()
+                    .count()
+                    .max(1);
+                let gutter = line.to_string().len();
+                let _ = writeln!(out, " {line} | {text}");
+                let _ = writeln!(
+                    out,
+                    " {:gutter$} | {:pad$}{}",
+                    "",
+                    "",
+                    "^".repeat(width.min(200)),
+                    pad = col - 1
+                );
+            }
+            _ => {
+                let path = d
+                    .path
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| "prism".into());
+                let _ = writeln!(out, "{}: {}: {}", path, d.severity.label(), d.message);
+            }
+        }
+        for note in &d.notes {
+            let _ = writeln!(out, "  = note: {note}");
+        }
+        out
+    }
+}
+
+/// Collects the warnings of a load. Errors end a load and travel as `Err`.
+#[derive(Default)]
+pub struct Diagnostics {
+    pub items: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    pub fn push(&mut self, d: Diagnostic) {
+        self.items.push(d);
+    }
+
+    pub fn warn(&mut self, span: Span, message: impl Into<String>) {
+        self.items.push(Diagnostic::warning(span, message));
+    }
+
+    pub fn warnings(&self) -> usize {
+        self.items
+            .iter()
+            .filter(|d| d.severity == Severity::Warning)
+            .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(text: &str) -> SourceMap {
+        let mut m = SourceMap::default();
+        m.add(PathBuf::from("s.ray"), Arc::from(text.as_bytes()));
+        m
+    }
+
+    #[test]
+    fn renders_file_line_column_and_caret() {
+        let m = map("#camera 0 0 0\r\n#shape_sphere 0 x 0 0 1\r\n");
+        let d = Diagnostic::error(Span::new(0, 31, 32), "expected a number, found `x`");
+        let text = m.render(&d);
+        assert_eq!(
+            text,
+            "s.ray:2:17: error: expected a number, found `x`\n 2 | #shape_sphere 0 x 0 0 1\n   |                 ^\n"
+        );
+    }
+
+    #[test]
+    fn span_at_end_of_file_has_a_caret() {
+        let m = map("#camera");
+        let d = Diagnostic::warning(Span::new(0, 7, 7), "unexpected end of file");
+        let text = m.render(&d);
+        assert!(text.starts_with("s.ray:1:8: warning: unexpected end of file\n"));
+        assert!(text.ends_with("|        ^\n"), "{text}");
+    }
+}

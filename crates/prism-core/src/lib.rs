@@ -1,0 +1,14 @@
+//! prism-core: the scene model, the scene-file readers, geometry, acceleration
+//! structures and the Whitted-style renderer behind the `prism` command.
+//!
+//! The rendering contract is `shared/SPEC.md`; module docs cite its sections.
+
+pub mod accel;
+pub mod diagnostics;
+pub mod geometry;
+pub mod reader;
+pub mod render;
+pub mod scene;
+
+pub use diagnostics::{Diagnostic, Diagnostics, Severity, SourceMap, Span};
+pub use scene::Scene;

@@ -1,0 +1,397 @@
+//! Scene readers. [`load`] reads a file of any supported kind, detected from
+//! its content (SPEC section 6), resolves its includes, key files and
+//! textures, and returns the scene with every warning found on the way.
+//!
+//! One module per format; each exposes `read(ctx, file, role) -> Part`.
+
+mod detect;
+mod keyframes;
+pub mod lexer;
+mod nff;
+mod obj;
+mod ply;
+mod ray_a;
+mod ray_b;
+mod ray_c;
+mod ray_d;
+mod texture_file;
+
+pub use detect::{detect, Detected};
+
+use crate::diagnostics::{Diagnostic, Diagnostics, FileId, Severity, SourceMap, Span};
+use crate::scene::{
+    AnimationId, Camera, Color, FileRole, Format, Light, LoadedFile, Node, Scene, Subscene,
+    SubsceneId, Texture, TextureId,
+};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Refuse input files larger than this before reading them (SPEC 6 limits).
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
+
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Warnings become errors.
+    pub strict: bool,
+}
+
+/// What a reader hands back for one file. Materials, textures, meshes and
+/// animations go straight into the shared [`Scene`] arenas; this holds what
+/// only the top-level file may contribute, plus the shapes.
+#[derive(Debug, Default)]
+pub struct Part {
+    pub shapes: Vec<Node>,
+    pub camera: Option<Camera>,
+    pub lights: Vec<Light>,
+    pub background: Option<Color>,
+    pub ambient: Option<Color>,
+    pub resolution: Option<(u32, u32)>,
+}
+
+/// Whether a file is the one the user named or one it includes. Included
+/// files keep their own materials, vertices and textures; their cameras and
+/// lights are ignored (SPEC section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    TopLevel,
+    Include,
+}
+
+/// The result of a load: the scene (or the error that stopped it), the
+/// warnings, and the sources needed to print both.
+pub struct Loaded {
+    pub result: Result<Scene, Diagnostic>,
+    pub diagnostics: Vec<Diagnostic>,
+    pub sources: SourceMap,
+}
+
+impl Loaded {
+    /// Every diagnostic, warnings first in file order and the error last.
+    pub fn all_diagnostics(&self) -> Vec<&Diagnostic> {
+        let mut v: Vec<&Diagnostic> = self.diagnostics.iter().collect();
+        if let Err(e) = &self.result {
+            v.push(e);
+        }
+        v
+    }
+}
+
+/// Loads a scene file and everything it refers to.
+pub fn load(path: &Path, options: &LoadOptions) -> Loaded {
+    let mut ctx = LoadContext::new(path);
+    let result = ctx.load_top(path);
+    ctx.finish(result, options)
+}
+
+/// Loads a scene from text in memory; includes and textures resolve
+/// against `path`'s folder as if the text were that file.
+pub fn load_source(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> Loaded {
+    let mut ctx = LoadContext::new(path);
+    let result = ctx.load_top_bytes(path, Arc::from(bytes));
+    ctx.finish(result, options)
+}
+
+pub struct LoadContext {
+    pub scene: Scene,
+    pub sources: SourceMap,
+    pub diags: Diagnostics,
+    top_dir: PathBuf,
+    /// Include chain for cycle detection (canonical paths).
+    stack: Vec<PathBuf>,
+    textures: HashMap<PathBuf, TextureId>,
+}
+
+impl LoadContext {
+    fn new(path: &Path) -> LoadContext {
+        LoadContext {
+            scene: Scene::new(Format::RayA2),
+            sources: SourceMap::default(),
+            diags: Diagnostics::default(),
+            top_dir: parent_dir(path),
+            stack: Vec::new(),
+            textures: HashMap::new(),
+        }
+    }
+
+    fn finish(mut self, result: Result<Scene, Diagnostic>, options: &LoadOptions) -> Loaded {
+        let mut diagnostics = std::mem::take(&mut self.diags.items);
+        let mut result = result;
+        if options.strict {
+            for d in &mut diagnostics {
+                d.severity = Severity::Error;
+            }
+            if result.is_ok() {
+                if let Some(first) = diagnostics.first() {
+                    let mut e = first.clone();
+                    e.notes.push("--strict turns warnings into errors".into());
+                    diagnostics.remove(0);
+                    result = Err(e);
+                }
+            }
+        }
+        Loaded {
+            result,
+            diagnostics,
+            sources: self.sources,
+        }
+    }
+
+    fn load_top(&mut self, path: &Path) -> Result<Scene, Diagnostic> {
+        let bytes = read_file(path)?;
+        self.load_top_bytes(path, bytes)
+    }
+
+    fn load_top_bytes(&mut self, path: &Path, bytes: Arc<[u8]>) -> Result<Scene, Diagnostic> {
+        let format = self.detect_or_refuse(path, &bytes)?;
+        self.scene.format = format;
+        self.scene.files.push(LoadedFile {
+            path: path.to_path_buf(),
+            role: FileRole::Scene(format),
+            bytes: bytes.len() as u64,
+        });
+        self.stack.push(canonical(path));
+        let file = self.sources.add(path.to_path_buf(), bytes);
+        let part = self.read_part(format, file, Role::TopLevel)?;
+        self.stack.pop();
+        let mut scene = std::mem::replace(&mut self.scene, Scene::new(format));
+        scene.camera = part.camera;
+        scene.lights = part.lights;
+        scene.background = part.background.unwrap_or(Color::ZERO);
+        scene.ambient = part.ambient.unwrap_or(Color::ZERO);
+        scene.resolution = part.resolution;
+        scene.root = Node::group(part.shapes);
+        Ok(scene)
+    }
+
+    fn detect_or_refuse(&self, path: &Path, bytes: &[u8]) -> Result<Format, Diagnostic> {
+        match detect(bytes, path) {
+            Detected::Format(f) => Ok(f),
+            Detected::Refused(what) => Err(Diagnostic::file_error(
+                path,
+                format!("this is {what}, not a scene format prism reads"),
+            )
+            .with_note("prism reads .ray dialects a1, a2, b, c and d, NFF, OBJ and PLY")),
+            Detected::Unknown => Err(Diagnostic::file_error(
+                path,
+                "cannot tell what kind of scene file this is",
+            )
+            .with_note(
+                "expected a .ray file (a `#` directive), NFF (`v`, `b`, `l`, `f`, `s`, `p`), OBJ or PLY",
+            )),
+        }
+    }
+
+    fn read_part(&mut self, format: Format, file: FileId, role: Role) -> Result<Part, Diagnostic> {
+        match format {
+            Format::RayA1 | Format::RayA2 => ray_a::read(self, file, role, format),
+            Format::RayB => ray_b::read(self, file, role),
+            Format::RayC => ray_c::read(self, file, role),
+            Format::RayD => ray_d::read(self, file, role),
+            Format::Nff => nff::read(self, file, role),
+            Format::Obj => obj::read(self, file, role),
+            Format::Ply => ply::read(self, file, role),
+        }
+    }
+
+    /// The text of a loaded file. Files that are not UTF-8 are read as
+    /// Latin-1-ish lossy text; their spans then point into the converted text.
+    pub fn text(&mut self, file: FileId) -> Arc<str> {
+        let bytes = self.sources.file(file).bytes.clone();
+        match std::str::from_utf8(&bytes) {
+            Ok(s) => Arc::from(s),
+            Err(_) => Arc::from(String::from_utf8_lossy(&bytes).as_ref()),
+        }
+    }
+
+    pub fn bytes(&self, file: FileId) -> Arc<[u8]> {
+        self.sources.file(file).bytes.clone()
+    }
+
+    pub fn path(&self, file: FileId) -> PathBuf {
+        self.sources.file(file).path.clone()
+    }
+
+    pub fn warn(&mut self, span: Span, message: impl Into<String>) {
+        self.diags.warn(span, message);
+    }
+
+    /// Resolves a file name written in `including`: against that file's
+    /// folder, then the top-level file's folder, then the working directory
+    /// (SPEC section 6). Absolute paths are kept.
+    pub fn resolve(&self, name: &str, including: FileId) -> Option<PathBuf> {
+        let name = Path::new(name);
+        if name.is_absolute() {
+            return name.exists().then(|| name.to_path_buf());
+        }
+        let here = parent_dir(&self.sources.file(including).path);
+        [here, self.top_dir.clone(), PathBuf::from(".")]
+            .into_iter()
+            .map(|dir| dir.join(name))
+            .find(|p| p.is_file())
+    }
+
+    fn resolve_or_error(
+        &self,
+        name: &str,
+        span: Span,
+        including: FileId,
+        what: &str,
+    ) -> Result<PathBuf, Diagnostic> {
+        self.resolve(name, including).ok_or_else(|| {
+            let here = parent_dir(&self.sources.file(including).path);
+            Diagnostic::error(span, format!("{what} `{name}` not found")).with_note(format!(
+                "looked in {}, {} and the working directory",
+                here.display(),
+                self.top_dir.display()
+            ))
+        })
+    }
+
+    /// Loads an included scene file (`#ray_file`, `#rayfile_include`) as a
+    /// subscene; its format is detected on its own.
+    pub fn include(
+        &mut self,
+        name: &str,
+        span: Span,
+        including: FileId,
+    ) -> Result<SubsceneId, Diagnostic> {
+        let path = self.resolve_or_error(name, span, including, "included file")?;
+        let key = canonical(&path);
+        if let Some(at) = self.stack.iter().position(|p| *p == key) {
+            let chain: Vec<String> = self.stack[at..]
+                .iter()
+                .chain(std::iter::once(&key))
+                .map(|p| p.display().to_string())
+                .collect();
+            return Err(Diagnostic::error(span, "include cycle")
+                .with_note(format!("chain: {}", chain.join(" -> "))));
+        }
+        if self.stack.len() > 64 {
+            return Err(Diagnostic::error(span, "includes nested more than 64 deep"));
+        }
+        let bytes = read_file(&path).map_err(|mut e| {
+            e.span = Some(span);
+            e
+        })?;
+        let format = self.detect_or_refuse(&path, &bytes).map_err(|mut e| {
+            e.span = Some(span);
+            e.message = format!("included file {}: {}", path.display(), e.message);
+            e
+        })?;
+        self.scene.files.push(LoadedFile {
+            path: path.clone(),
+            role: FileRole::Include(format),
+            bytes: bytes.len() as u64,
+        });
+        let file = self.sources.add(path.clone(), bytes);
+        self.stack.push(key);
+        let part = self.read_part(format, file, Role::Include);
+        self.stack.pop();
+        let part = part?;
+        self.scene.subscenes.push(Subscene {
+            path,
+            root: Node::group(part.shapes),
+        });
+        Ok((self.scene.subscenes.len() - 1) as SubsceneId)
+    }
+
+    /// Loads a texture image. A missing or unreadable image is a warning
+    /// and the texture has no image (materials render untextured).
+    pub fn texture(&mut self, name: &str, span: Span, including: FileId) -> TextureId {
+        let path = match self.resolve(name, including) {
+            Some(p) => p,
+            None => {
+                self.warn(
+                    span,
+                    format!("texture `{name}` not found; the material renders untextured"),
+                );
+                return self.scene.add_texture(Texture {
+                    path: PathBuf::from(name),
+                    image: None,
+                });
+            }
+        };
+        let key = canonical(&path);
+        if let Some(&id) = self.textures.get(&key) {
+            return id;
+        }
+        let image = match texture_file::decode(&path) {
+            Ok(img) => {
+                self.scene.files.push(LoadedFile {
+                    path: path.clone(),
+                    role: FileRole::Texture,
+                    bytes: std::fs::metadata(&path).map_or(0, |m| m.len()),
+                });
+                Some(Arc::new(img))
+            }
+            Err(why) => {
+                self.warn(
+                    span,
+                    format!(
+                        "texture {} cannot be read ({why}); the material renders untextured",
+                        path.display()
+                    ),
+                );
+                None
+            }
+        };
+        let id = self.scene.add_texture(Texture { path, image });
+        self.textures.insert(key, id);
+        id
+    }
+
+    /// Loads a key-frame file (`#key_file`).
+    pub fn key_file(
+        &mut self,
+        name: &str,
+        span: Span,
+        including: FileId,
+    ) -> Result<AnimationId, Diagnostic> {
+        let path = self.resolve_or_error(name, span, including, "key-frame file")?;
+        let bytes = read_file(&path).map_err(|mut e| {
+            e.span = Some(span);
+            e
+        })?;
+        self.scene.files.push(LoadedFile {
+            path: path.clone(),
+            role: FileRole::KeyFrames,
+            bytes: bytes.len() as u64,
+        });
+        let file = self.sources.add(path, bytes);
+        let animation = keyframes::read(self, file)?;
+        self.scene.animations.push(animation);
+        Ok((self.scene.animations.len() - 1) as AnimationId)
+    }
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+fn read_file(path: &Path) -> Result<Arc<[u8]>, Diagnostic> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| Diagnostic::file_error(path, format!("cannot read: {e}")))?;
+    if meta.is_dir() {
+        return Err(Diagnostic::file_error(
+            path,
+            "is a directory, not a scene file",
+        ));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(Diagnostic::file_error(
+            path,
+            format!("file is {} bytes, more than the 4 GiB limit", meta.len()),
+        ));
+    }
+    std::fs::read(path)
+        .map(Arc::from)
+        .map_err(|e| Diagnostic::file_error(path, format!("cannot read: {e}")))
+}

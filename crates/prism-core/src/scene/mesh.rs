@@ -1,0 +1,26 @@
+use glam::{Vec2, Vec3};
+
+/// A pool of vertices: one per `.ray` file (its `#vertex` list), one per OBJ
+/// or PLY file. Normals and texture coordinates are either absent (empty) or
+/// one per position. At most 32 bytes per vertex.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    /// Per-vertex shading normals; a zero normal means "use the face normal".
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+}
+
+impl Mesh {
+    pub fn memory_bytes(&self) -> usize {
+        self.positions.capacity() * 12 + self.normals.capacity() * 12 + self.uvs.capacity() * 8
+    }
+}
+
+/// A triangle by vertex indices into a [`Mesh`], with its material.
+/// 16 bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tri {
+    pub v: [u32; 3],
+    pub material: u32,
+}
