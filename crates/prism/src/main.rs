@@ -1,1 +1,43 @@
-fn main() {}
+//! `prism`: a thin command line over prism-core.
+//!
+//! Exit status: 0 success, 2 bad input (the scene, an option), 1 internal
+//! failure (an I/O error writing output, or a bug).
+
+mod check;
+mod cli;
+mod info;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+/// How a command failed.
+pub enum Failure {
+    /// The input was bad; the diagnostics were already printed.
+    BadInput,
+    /// Something else went wrong (message to print).
+    Internal(String),
+}
+
+fn main() -> ExitCode {
+    let args = cli::Args::parse();
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("prism: internal error (this is a bug, please report it): {info}");
+    }));
+    let outcome = std::panic::catch_unwind(|| run(args));
+    match outcome {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(Failure::BadInput)) => ExitCode::from(2),
+        Ok(Err(Failure::Internal(msg))) => {
+            eprintln!("prism: error: {msg}");
+            ExitCode::from(1)
+        }
+        Err(_) => ExitCode::from(1),
+    }
+}
+
+fn run(args: cli::Args) -> Result<(), Failure> {
+    match args.command {
+        cli::Command::Check(a) => check::run(&a),
+        cli::Command::Info(a) => info::run(&a),
+    }
+}

@@ -12,6 +12,7 @@ mod material;
 mod mesh;
 mod node;
 mod shape;
+mod summary;
 mod texture;
 
 pub use animation::Animation;
@@ -21,6 +22,7 @@ pub use material::Material;
 pub use mesh::{Mesh, Tri};
 pub use node::{CsgOp, Node, Transform};
 pub use shape::Shape;
+pub use summary::Summary;
 pub use texture::{Texture, TextureImage};
 
 use std::path::PathBuf;

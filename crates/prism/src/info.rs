@@ -1,0 +1,97 @@
+//! `prism info FILE`
+
+use crate::check::print_diagnostics;
+use crate::cli::InfoArgs;
+use crate::Failure;
+use prism_core::reader::{load, LoadOptions};
+use prism_core::scene::{FileRole, Scene, Summary};
+
+pub fn run(args: &InfoArgs) -> Result<(), Failure> {
+    let loaded = load(
+        &args.file,
+        &LoadOptions {
+            strict: args.strict,
+        },
+    );
+    print_diagnostics(&loaded);
+    let scene = loaded.result.as_ref().map_err(|_| Failure::BadInput)?;
+    print!("{}", describe(scene));
+    Ok(())
+}
+
+fn describe(scene: &Scene) -> String {
+    use std::fmt::Write as _;
+    let s = Summary::of(scene);
+    let mut out = String::new();
+    let _ = writeln!(out, "format:     {}", scene.format.name());
+    match &scene.camera {
+        Some(c) => {
+            let _ = writeln!(
+                out,
+                "camera:     eye ({}) direction ({}) up ({}) half-angle {:.4} rad ({:.2}°)",
+                v3(c.position),
+                v3(c.direction),
+                v3(c.up),
+                c.half_angle,
+                c.half_angle.to_degrees()
+            );
+        }
+        None => {
+            let _ = writeln!(out, "camera:     none (an automatic camera frames the scene)");
+        }
+    }
+    if let Some((w, h)) = scene.resolution {
+        let _ = writeln!(out, "resolution: {w}×{h}");
+    }
+    let c = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
+    let _ = writeln!(out, "background: {}", c(scene.background));
+    let _ = writeln!(out, "ambient:    {}", c(scene.ambient));
+    let _ = writeln!(out, "lights:     {}{}", scene.lights.len(), by_kind(&s.lights));
+    let _ = writeln!(out, "materials:  {}", s.materials);
+    let _ = writeln!(out, "textures:   {}", s.textures);
+    let _ = writeln!(out, "shapes:     {}{}", s.shape_count(), by_kind(&s.shapes));
+    let _ = writeln!(out, "triangles:  {}", s.triangles);
+    let _ = writeln!(out, "vertices:   {}", s.vertices);
+    let _ = writeln!(
+        out,
+        "structure:  {} groups, {} instances, {} CSG nodes",
+        s.groups, s.instances, s.csg
+    );
+    let _ = writeln!(out, "files:");
+    for f in &scene.files {
+        let role = match f.role {
+            FileRole::Scene(_) => "scene",
+            FileRole::Include(_) => "include",
+            FileRole::KeyFrames => "key frames",
+            FileRole::Texture => "texture",
+            FileRole::MaterialLibrary => "materials",
+        };
+        let _ = writeln!(out, "  {:<10} {} ({} bytes)", role, f.path.display(), f.bytes);
+    }
+    let missing: Vec<_> = scene.textures.iter().filter(|t| t.image.is_none()).collect();
+    for t in missing {
+        let _ = writeln!(out, "  {:<10} {} (missing: rendered untextured)", "texture", t.path.display());
+    }
+    let _ = writeln!(out, "memory:     {}", bytes(scene.memory_bytes()));
+    out
+}
+
+fn by_kind(m: &std::collections::BTreeMap<&'static str, usize>) -> String {
+    if m.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = m.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    format!(" ({})", parts.join(", "))
+}
+
+fn v3(v: glam::DVec3) -> String {
+    format!("{} {} {}", v.x, v.y, v.z)
+}
+
+fn bytes(n: usize) -> String {
+    if n >= 1 << 20 {
+        format!("{:.1} MiB ({n} bytes)", n as f64 / (1 << 20) as f64)
+    } else {
+        format!("{:.1} KiB ({n} bytes)", n as f64 / 1024.0)
+    }
+}
