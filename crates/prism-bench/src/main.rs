@@ -1,0 +1,198 @@
+//! `prism-raycast MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]`
+//!
+//! Casts exactly the ray sets of `shared/peers/RAYS.md` (primary pinhole
+//! rays and seeded incoherent rays) through prism's world/BVH and prints one
+//! JSON line per (ray set, thread count): build time, median trace time,
+//! Mrays/s, hit count and the sum of hit distances, to compare with the
+//! Embree benchmark's figures in the same run.
+
+use glam::{DVec3, Vec3};
+use prism_core::geometry::{Ray, World};
+use prism_core::reader::{load, LoadOptions};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+struct Args {
+    mesh: PathBuf,
+    width: usize,
+    height: usize,
+    eye: DVec3,
+    look: DVec3,
+    up: DVec3,
+    vhalf_deg: f64,
+    threads: Vec<usize>,
+    repeats: usize,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut pos = Vec::new();
+    let mut threads = vec![1, 2];
+    let mut repeats = 5;
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--threads" => {
+                threads = it
+                    .next()
+                    .ok_or("--threads needs a list")?
+                    .split(',')
+                    .map(|t| t.parse().map_err(|_| format!("bad thread count `{t}`")))
+                    .collect::<Result<_, _>>()?
+            }
+            "--repeats" => {
+                repeats = it
+                    .next()
+                    .and_then(|r| r.parse().ok())
+                    .ok_or("--repeats needs a number")?
+            }
+            _ => pos.push(a),
+        }
+    }
+    if pos.len() != 13 {
+        return Err("usage: prism-raycast MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]".into());
+    }
+    let n = |i: usize| -> Result<f64, String> {
+        pos[i].parse().map_err(|_| format!("bad number `{}`", pos[i]))
+    };
+    Ok(Args {
+        mesh: PathBuf::from(&pos[0]),
+        width: n(1)? as usize,
+        height: n(2)? as usize,
+        eye: DVec3::new(n(3)?, n(4)?, n(5)?),
+        look: DVec3::new(n(6)?, n(7)?, n(8)?),
+        up: DVec3::new(n(9)?, n(10)?, n(11)?),
+        vhalf_deg: n(12)?,
+        threads,
+        repeats: repeats.max(1),
+    })
+}
+
+/// RAYS.md "Primary rays": row-major from the top-left pixel.
+fn primary_rays(a: &Args) -> Vec<Ray> {
+    let fwd = (a.look - a.eye).normalize();
+    let right = fwd.cross(a.up).normalize();
+    let up = right.cross(fwd);
+    let t = a.vhalf_deg.to_radians().tan();
+    let aspect = a.width as f64 / a.height as f64;
+    let mut rays = Vec::with_capacity(a.width * a.height);
+    for y in 0..a.height {
+        for x in 0..a.width {
+            let px = (2.0 * (x as f64 + 0.5) / a.width as f64 - 1.0) * t * aspect;
+            let py = (1.0 - 2.0 * (y as f64 + 0.5) / a.height as f64) * t;
+            let d = (fwd + px * right + py * up).normalize();
+            rays.push(Ray::new(a.eye.as_vec3(), d.as_vec3()));
+        }
+    }
+    rays
+}
+
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+    z ^ (z >> 31)
+}
+
+fn uniform(seed: u64, k: u64) -> f64 {
+    let z = mix64((seed << 32).wrapping_add((k + 1).wrapping_mul(0x9E3779B97F4A7C15)));
+    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// RAYS.md "Incoherent rays": origins uniform in the mesh's vertex box,
+/// directions uniform on the sphere, seed 1.
+fn incoherent_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<Ray> {
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    (0..n as u64)
+        .map(|i| {
+            let u: Vec<f64> = (0..5).map(|j| uniform(1, 6 * i + j)).collect();
+            let o = lo + DVec3::new(u[0], u[1], u[2]) * (hi - lo);
+            let z = 1.0 - 2.0 * u[3];
+            let phi = 2.0 * std::f64::consts::PI * u[4];
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
+            Ray::new(o.as_vec3(), d.as_vec3())
+        })
+        .collect()
+}
+
+fn trace(world: &World, rays: &[Ray]) -> (usize, f64) {
+    rays.par_chunks(4096)
+        .map(|chunk| {
+            let mut hits = 0;
+            let mut tsum = 0.0;
+            for r in chunk {
+                if let Some(h) = world.intersect(r, f32::INFINITY) {
+                    hits += 1;
+                    tsum += h.t as f64;
+                }
+            }
+            (hits, tsum)
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("prism-raycast: {e}");
+            std::process::exit(2);
+        }
+    };
+    let loaded = load(&args.mesh, &LoadOptions::default());
+    let scene = match loaded.result {
+        Ok(s) => s,
+        Err(e) => {
+            eprint!("{}", loaded.sources.render(&e));
+            std::process::exit(2);
+        }
+    };
+    let (lo, hi) = scene.meshes.iter().flat_map(|m| m.positions.iter()).fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let primary = primary_rays(&args);
+    let incoherent = incoherent_rays(args.width * args.height, lo, hi);
+    for &threads in &args.threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        pool.install(|| {
+            let mut builds = Vec::new();
+            let mut world = None;
+            for _ in 0..args.repeats.min(3) {
+                let t0 = Instant::now();
+                let w = World::build(&scene, 0.0).expect("world");
+                builds.push(t0.elapsed().as_secs_f64());
+                world = Some(w);
+            }
+            let world = world.expect("built");
+            for (name, rays) in [("primary", &primary), ("incoherent", &incoherent)] {
+                let mut times = Vec::new();
+                let mut result = (0, 0.0);
+                for _ in 0..args.repeats {
+                    let t0 = Instant::now();
+                    result = trace(&world, rays);
+                    times.push(t0.elapsed().as_secs_f64());
+                }
+                let t = median(times);
+                println!(
+                    "{{\"mesh\":\"{}\",\"rays\":\"{name}\",\"threads\":{threads},\"n\":{},\"build_s\":{:.4},\"trace_s\":{:.4},\"mrays\":{:.2},\"hits\":{},\"tsum\":{:.4}}}",
+                    args.mesh.display(),
+                    rays.len(),
+                    median(builds.clone()),
+                    t,
+                    rays.len() as f64 / t / 1e6,
+                    result.0,
+                    result.1
+                );
+            }
+        });
+    }
+}
