@@ -1,1 +1,243 @@
 //! The Whitted renderer of SPEC sections 1, 3, 4 and 5.
+//!
+//! ```text
+//! let world = World::build(&scene, time)?;
+//! let out = render::render(&scene, &world, &RenderOptions::default(), &|done, total| ...)?;
+//! render::output::write(Path::new("out.png"), &out.image)?;
+//! ```
+//!
+//! The image is cut into 16×16 tiles rendered in parallel on a rayon pool of
+//! `threads` workers. Every pixel's samples come from a generator seeded by
+//! the pixel's coordinates, and each pixel is computed by one thread in a
+//! fixed order, so the bytes are the same for every thread count.
+
+pub mod aov;
+pub mod camera;
+pub mod default_scene;
+pub mod film;
+pub mod integrator;
+pub mod light;
+pub mod mesh_view;
+pub mod options;
+pub mod output;
+pub mod sampler;
+pub mod shading;
+pub mod stats;
+pub mod texture;
+
+pub use aov::Aov;
+pub use camera::CameraRays;
+pub use film::Film;
+pub use options::RenderOptions;
+pub use stats::RayStats;
+
+use crate::diagnostics::Diagnostic;
+use crate::geometry::World;
+use crate::scene::{Color, Scene};
+use camera::render_error;
+use glam::Vec2;
+use integrator::{PixelState, Whitted};
+use rayon::prelude::*;
+use sampler::{stratified, Rng};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// Side of the square tiles rendered as independent jobs.
+const TILE: u32 = 16;
+/// Stack of each worker thread: the recursion is one frame per level.
+const WORKER_STACK: usize = 16 << 20;
+
+/// A finished render.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// Linear, unclamped RGB, row 0 at the top.
+    pub image: Film,
+    /// The auxiliary image asked for with [`RenderOptions::aov`] (raw values,
+    /// see [`aov`]).
+    pub aov: Option<Film>,
+    pub stats: RayStats,
+}
+
+/// Renders `scene` (flattened into `world`) with `options`. The camera is
+/// the scene's, or when it has none the automatic mesh camera of SPEC 6
+/// ([`mesh_view::auto_camera`]) framing `world.bounds()`. `progress` is
+/// called after each tile with (pixels done, pixels in the image), from the
+/// worker threads.
+pub fn render(
+    scene: &Scene,
+    world: &World,
+    options: &RenderOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Rendered, Diagnostic> {
+    options.validate()?;
+    let (width, height) = (options.width, options.height);
+    let camera = scene
+        .camera
+        .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
+    let rays = CameraRays::new(&camera, width, height)?;
+    let tracer = Whitted::new(scene, world, options);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads.unwrap_or(0))
+        .stack_size(WORKER_STACK)
+        .build()
+        .map_err(|e| render_error(format!("cannot start the render threads: {e}")))?;
+
+    let image = Mutex::new(Film::new(width, height));
+    let aov = Mutex::new(options.aov.map(|_| Film::new(width, height)));
+    let total = width as u64 * height as u64;
+    let done = AtomicU64::new(0);
+    let job = TileJob {
+        tracer: &tracer,
+        world,
+        rays: &rays,
+        options,
+    };
+    let tiles: Vec<Tile> = tiles(width, height).collect();
+    let stats = pool.install(|| {
+        tiles
+            .par_iter()
+            .map(|&tile| {
+                let out = job.render(tile);
+                store(&image, tile, &out.pixels);
+                if let Some(film) = lock(&aov).as_mut() {
+                    copy_tile(film, tile, &out.aov);
+                }
+                let now = done.fetch_add(tile.pixels(), Ordering::Relaxed) + tile.pixels();
+                progress(now, total);
+                out.stats
+            })
+            .sum::<RayStats>()
+    });
+    Ok(Rendered {
+        image: image.into_inner().unwrap_or_else(|e| e.into_inner()),
+        aov: aov.into_inner().unwrap_or_else(|e| e.into_inner()),
+        stats,
+    })
+}
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`, rows counted from the top.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tile {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+}
+
+impl Tile {
+    fn pixels(&self) -> u64 {
+        (self.x1 - self.x0) as u64 * (self.y1 - self.y0) as u64
+    }
+}
+
+/// The tiles of a `width × height` image, row by row.
+fn tiles(width: u32, height: u32) -> impl Iterator<Item = Tile> {
+    (0..height.div_ceil(TILE)).flat_map(move |ty| {
+        (0..width.div_ceil(TILE)).map(move |tx| Tile {
+            x0: tx * TILE,
+            y0: ty * TILE,
+            x1: ((tx + 1) * TILE).min(width),
+            y1: ((ty + 1) * TILE).min(height),
+        })
+    })
+}
+
+struct TileJob<'a> {
+    tracer: &'a Whitted<'a>,
+    world: &'a World,
+    rays: &'a CameraRays,
+    options: &'a RenderOptions,
+}
+
+/// One tile's pixels (row-major within the tile) and counters.
+struct TileOutput {
+    pixels: Vec<Color>,
+    aov: Vec<Color>,
+    stats: RayStats,
+}
+
+impl TileJob<'_> {
+    fn render(&self, tile: Tile) -> TileOutput {
+        let n = tile.pixels() as usize;
+        let mut out = TileOutput {
+            pixels: Vec::with_capacity(n),
+            aov: Vec::with_capacity(if self.options.aov.is_some() { n } else { 0 }),
+            stats: RayStats::default(),
+        };
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                let c = self.pixel(x, y, &mut out.stats);
+                out.pixels.push(c);
+                if let Some(kind) = self.options.aov {
+                    out.aov.push(self.aov_pixel(kind, x, y, &mut out.stats));
+                }
+            }
+        }
+        out
+    }
+
+    /// The average of the pixel's `samples` stratified samples.
+    fn pixel(&self, x: u32, y: u32, stats: &mut RayStats) -> Color {
+        let samples = self.options.samples;
+        let mut rng = Rng::for_pixel(x, y);
+        let mut sum = Color::ZERO;
+        for k in 0..samples {
+            let offset = stratified(k, samples, &mut rng);
+            let ray = self.rays.ray(x, y, offset);
+            stats.camera += 1;
+            let mut st = PixelState {
+                rng: &mut rng,
+                stats,
+            };
+            sum += self
+                .tracer
+                .trace(&ray, self.options.depth, Color::ONE, &mut st);
+        }
+        sum / samples as f32
+    }
+
+    /// The AOV value of the pixel's centre ray.
+    fn aov_pixel(&self, kind: Aov, x: u32, y: u32, stats: &mut RayStats) -> Color {
+        let ray = self.rays.ray(x, y, Vec2::splat(0.5));
+        stats.camera += 1;
+        kind.value(ray.dir, self.world.intersect(&ray, f32::INFINITY).as_ref())
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn store(film: &Mutex<Film>, tile: Tile, pixels: &[Color]) {
+    copy_tile(&mut lock(film), tile, pixels);
+}
+
+fn copy_tile(film: &mut Film, tile: Tile, pixels: &[Color]) {
+    let tw = (tile.x1 - tile.x0) as usize;
+    for (row, src) in (tile.y0..tile.y1).zip(pixels.chunks_exact(tw)) {
+        let start = row as usize * film.width as usize + tile.x0 as usize;
+        film.pixels[start..start + tw].copy_from_slice(src);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_cover_the_image_once() {
+        let all: Vec<Tile> = tiles(40, 17).collect();
+        // 3 columns (16, 16, 8) × 2 rows (16, 1).
+        assert_eq!(all.len(), 6);
+        assert_eq!(all.iter().map(Tile::pixels).sum::<u64>(), 40 * 17);
+        assert_eq!(
+            all[5],
+            Tile {
+                x0: 32,
+                y0: 16,
+                x1: 40,
+                y1: 17
+            }
+        );
+    }
+}

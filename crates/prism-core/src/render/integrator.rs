@@ -1,0 +1,197 @@
+//! Whitted recursion (SPEC sections 3 and 4, slides 29-35): local
+//! illumination with shadow rays, then mirror and transmitted rays down to
+//! depth 0 or until a branch's weight falls below the cut-off.
+
+use super::light::Emitter;
+use super::options::RenderOptions;
+use super::sampler::Rng;
+use super::shading::{face_forward, light_response, reflect, refract, relative_ior, SurfaceColors};
+use super::stats::RayStats;
+use super::texture;
+use crate::geometry::{Ray, SurfaceHit, World};
+use crate::scene::{Color, Material, Scene, Texture};
+use glam::Vec3;
+
+/// Everything the recursion reads; shared by all threads.
+pub struct Whitted<'a> {
+    world: &'a World,
+    materials: &'a [Material],
+    textures: &'a [Texture],
+    /// Used for a material index the scene does not have (readers prevent it).
+    fallback: Material,
+    emitters: Vec<Emitter>,
+    /// `Ia + Σ_L IL_ambient`: what multiplies `Ka` (SPEC 3; the light
+    /// ambients are zero except in dialect c, where `Ia` is zero).
+    ambient: Color,
+    background: Color,
+    cutoff: f32,
+    shadows: bool,
+    light_samples: u32,
+}
+
+/// What one pixel's rays carry besides the ray: its generator (sphere-light
+/// samples) and its ray counters.
+pub struct PixelState<'s> {
+    pub rng: &'s mut Rng,
+    pub stats: &'s mut RayStats,
+}
+
+impl<'a> Whitted<'a> {
+    pub fn new(scene: &'a Scene, world: &'a World, options: &RenderOptions) -> Whitted<'a> {
+        let ambient = scene.ambient + scene.lights.iter().map(|l| l.ambient).sum::<Color>();
+        Whitted {
+            world,
+            materials: &scene.materials,
+            textures: &scene.textures,
+            fallback: Material::default_material(),
+            emitters: scene.lights.iter().map(Emitter::new).collect(),
+            ambient,
+            background: scene.background,
+            cutoff: options.cutoff,
+            shadows: options.shadows,
+            light_samples: options.light_samples,
+        }
+    }
+
+    /// The colour seen along `ray` (unit direction) with `depth` levels of
+    /// recursion left; `weight` is the product of the `Ks`/`Kt` factors that
+    /// led here (1 for a camera ray). The caller counts the ray itself.
+    pub fn trace(&self, ray: &Ray, depth: u32, weight: Color, st: &mut PixelState) -> Color {
+        match self.world.intersect(ray, f32::INFINITY) {
+            Some(hit) => self.shade(ray, &hit, depth, weight, st),
+            None => self.background,
+        }
+    }
+
+    fn shade(
+        &self,
+        ray: &Ray,
+        hit: &SurfaceHit,
+        depth: u32,
+        weight: Color,
+        st: &mut PixelState,
+    ) -> Color {
+        let w = -ray.dir;
+        let n = face_forward(hit.ns, w);
+        let s = self.surface_colors(hit);
+        let mut color = s.emissive + self.ambient * s.ambient;
+        for emitter in &self.emitters {
+            color += self.direct(emitter, hit, n, w, &s, st);
+        }
+        if depth == 0 {
+            return color;
+        }
+        let reflected_weight = weight * s.specular;
+        if self.worth_tracing(reflected_weight) {
+            let r = reflect(n, w).normalize();
+            let next = Ray::new(hit.spawn_origin(r), r);
+            st.stats.reflected += 1;
+            color += s.specular * self.trace(&next, depth - 1, reflected_weight, st);
+        }
+        let transmitted_weight = weight * s.transmission;
+        if self.worth_tracing(transmitted_weight) {
+            if let Some(t) = self.transmitted_direction(ray, hit, n) {
+                let next = Ray::new(hit.spawn_origin(t), t);
+                st.stats.transmitted += 1;
+                color += s.transmission * self.trace(&next, depth - 1, transmitted_weight, st);
+            }
+        }
+        color
+    }
+
+    /// A branch is traced when the largest channel of its weight reaches the
+    /// cut-off; a zero weight is never traced, even with a zero cut-off.
+    fn worth_tracing(&self, weight: Color) -> bool {
+        let m = weight.max_element();
+        m > 0.0 && m >= self.cutoff
+    }
+
+    /// Thin surfaces pass the ray straight on; closed ones bend it by Snell's
+    /// law, `None` on total internal reflection.
+    fn transmitted_direction(&self, ray: &Ray, hit: &SurfaceHit, n: Vec3) -> Option<Vec3> {
+        if !hit.closed {
+            return Some(ray.dir);
+        }
+        let eta = relative_ior(ray.dir, hit.ng, self.material(hit).ior);
+        refract(n, -ray.dir, eta)
+    }
+
+    /// One light's direct and back-lighting terms at `hit`, shadowed.
+    fn direct(
+        &self,
+        emitter: &Emitter,
+        hit: &SurfaceHit,
+        n: Vec3,
+        w: Vec3,
+        s: &SurfaceColors,
+        st: &mut PixelState,
+    ) -> Color {
+        let inc = emitter.incidence(hit.p);
+        if inc.strength <= 0.0 {
+            return Color::ZERO;
+        }
+        let unshadowed = light_response(s, n, w, inc.l, emitter.diffuse, emitter.specular);
+        if unshadowed.max_element() <= 0.0 {
+            return Color::ZERO;
+        }
+        inc.strength * self.shadow(emitter, hit, inc.l, inc.dist, st) * unshadowed
+    }
+
+    /// `S_L` (SPEC 4): the transmittance from the hit to the light, averaged
+    /// over the light's shadow rays; 1 without shadows.
+    fn shadow(
+        &self,
+        emitter: &Emitter,
+        hit: &SurfaceHit,
+        l: Vec3,
+        dist: f32,
+        st: &mut PixelState,
+    ) -> Color {
+        if !self.shadows {
+            return Color::ONE;
+        }
+        let n = emitter.shadow_rays(self.light_samples);
+        let mut sum = Color::ZERO;
+        for k in 0..n {
+            let (dir, t_max) = match emitter.shadow_target(hit.p, k, n, st.rng) {
+                None => (l, f32::INFINITY),
+                Some(_) if n == 1 => (l, dist),
+                Some(target) => {
+                    let to = target - hit.p;
+                    (to.normalize_or_zero(), to.length())
+                }
+            };
+            let origin = hit.spawn_origin(dir);
+            st.stats.shadow += 1;
+            sum += self
+                .world
+                .transmittance(&Ray::new(origin, dir), t_max, self.cutoff);
+        }
+        sum / n as f32
+    }
+
+    fn material(&self, hit: &SurfaceHit) -> &Material {
+        self.materials
+            .get(hit.material as usize)
+            .unwrap_or(&self.fallback)
+    }
+
+    /// The material's colours at the hit, its texture (if it has a readable
+    /// one) multiplying `Ka` and `Kd`.
+    fn surface_colors(&self, hit: &SurfaceHit) -> SurfaceColors {
+        let m = self.material(hit);
+        let texel = m
+            .texture
+            .and_then(|id| self.textures.get(id as usize))
+            .and_then(|t| t.image.as_deref())
+            .map_or(Color::ONE, |img| texture::sample(img, hit.uv));
+        SurfaceColors {
+            emissive: m.emissive,
+            ambient: m.ambient * texel,
+            diffuse: m.diffuse * texel,
+            specular: m.specular,
+            transmission: m.transmission,
+            shininess: m.shininess,
+        }
+    }
+}
