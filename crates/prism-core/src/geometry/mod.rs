@@ -2,8 +2,18 @@
 //! flattened world the renderer queries (SPEC section 2).
 
 mod aabb;
+mod boxes;
+mod cone;
+mod error;
+mod flatten;
 mod ray;
+mod solid;
+mod sphere;
+mod torus;
+mod triangle;
 mod world;
+#[cfg(test)]
+mod world_tests;
 
 pub use aabb::Aabb;
 pub use ray::Ray;

@@ -1,10 +1,14 @@
 //! The scene flattened for rendering: every shape in world space (or with
 //! its object-to-world matrix), behind one acceleration structure.
 
+use super::error::{next_up, offset_origin};
+use super::flatten::{flatten, Analytic, Body};
+use super::solid::Crossing;
+use super::triangle::{TriHit, TriangleSet};
 use super::{Aabb, Ray};
 use crate::diagnostics::Diagnostic;
 use crate::scene::{Color, Scene};
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 /// What the renderer needs to know about the closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,41 +35,286 @@ pub struct SurfaceHit {
 
 impl SurfaceHit {
     /// Origin for a ray leaving this hit in direction `dir`: `p` pushed along
-    /// `ng` to the side `dir` goes, by the error bound of `p` (SPEC 2).
+    /// `ng` to the side `dir` goes, by the error bound of `p`, then rounded
+    /// away from the surface (SPEC 2, pbrt-v4 style).
     pub fn spawn_origin(&self, dir: Vec3) -> Vec3 {
-        let off = self.ng * self.p_error;
-        if dir.dot(self.ng) >= 0.0 {
-            self.p + off
-        } else {
-            self.p - off
+        offset_origin(self.p, self.ng, self.p_error, dir)
+    }
+}
+
+/// Primitive handles: triangles first (`0..tris.len()`), then the
+/// analytic shapes.
+type Handle = u32;
+
+/// The closest hit found so far during one query.
+#[derive(Clone, Copy)]
+struct Closest {
+    t: f32,
+    object: u32,
+    found: Found,
+}
+
+#[derive(Clone, Copy)]
+enum Found {
+    Nothing,
+    Triangle(u32, TriHit),
+    Shape(u32, Crossing),
+}
+
+impl Closest {
+    /// Hits are accepted up to and including the current best distance, so
+    /// that exact ties can go to the earlier object (SPEC 2).
+    fn limit(&self, t_max: f32) -> f32 {
+        match self.found {
+            Found::Nothing => t_max,
+            _ => next_up(self.t),
+        }
+    }
+
+    fn offer(&mut self, t: f32, object: u32, found: Found) {
+        let better = match self.found {
+            Found::Nothing => true,
+            _ => t < self.t || (t == self.t && object < self.object),
+        };
+        if better {
+            *self = Closest { t, object, found };
         }
     }
 }
 
-pub struct World {}
+/// A ray prepared for one query: its f64 copy for the analytic shapes, and
+/// the distance its origin was moved forward by (see `World::prepare`).
+struct Query {
+    o: Vec3,
+    d: Vec3,
+    o64: DVec3,
+    d64: DVec3,
+    t_shift: f32,
+    t_max: f32,
+}
+
+pub struct World {
+    tris: TriangleSet,
+    shapes: Vec<Analytic>,
+    /// Per material: its transmission `Kt`, for shadow rays.
+    transmission: Vec<Color>,
+    bounds: Aabb,
+    objects: u32,
+}
 
 impl World {
     /// Flattens `scene` at animation time `time`.
     pub fn build(scene: &Scene, time: f64) -> Result<World, Diagnostic> {
-        let _ = (scene, time);
-        todo!()
+        let flat = flatten(scene, time)?;
+        let mut world = World {
+            tris: flat.tris,
+            shapes: flat.shapes,
+            transmission: scene.materials.iter().map(|m| m.transmission).collect(),
+            bounds: Aabb::EMPTY,
+            objects: flat.objects,
+        };
+        world.bounds = (0..world.primitive_count() as Handle)
+            .map(|h| world.primitive_bounds(h))
+            .fold(Aabb::EMPTY, Aabb::union);
+        Ok(world)
+    }
+
+    /// Objects in file order (triangles and shapes, counting those left out
+    /// as degenerate), the range of `SurfaceHit::object`.
+    pub fn object_count(&self) -> u32 {
+        self.objects
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Analytic shapes (spheres, boxes, cones, tori, polygons, CSG).
+    pub fn shape_count(&self) -> usize {
+        self.shapes.len()
+    }
+
+    pub fn primitive_count(&self) -> usize {
+        self.tris.len() + self.shapes.len()
+    }
+
+    /// Bytes held by the world's geometry (estimate from capacities).
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<World>()
+            + self.tris.memory_bytes()
+            + self.shapes.capacity() * std::mem::size_of::<Analytic>()
+            + self.transmission.capacity() * 12
+    }
+
+    fn primitive_bounds(&self, h: Handle) -> Aabb {
+        let n = self.tris.len() as Handle;
+        if h < n {
+            self.tris.bounds(h as usize)
+        } else {
+            match &self.shapes[(h - n) as usize].body {
+                Body::Solid(s) => s.bounds(),
+            }
+        }
+    }
+
+    /// Rays from far outside the world (a camera 2.7e5 units away) start
+    /// at the world's bounds instead, a little before them: the f32 and
+    /// f64 arithmetic then works with numbers of the scene's own size.
+    fn prepare(&self, ray: &Ray, t_max: f32) -> Query {
+        let mut q = Query {
+            o: ray.origin,
+            d: ray.dir,
+            o64: ray.origin.as_dvec3(),
+            d64: ray.dir.as_dvec3(),
+            t_shift: 0.0,
+            t_max,
+        };
+        if self.bounds.is_empty() {
+            return q;
+        }
+        let lo = self.bounds.min.as_dvec3();
+        let hi = self.bounds.max.as_dvec3();
+        let diag = (hi - lo).length();
+        let inv = q.d64.recip();
+        let t0 = (lo - q.o64) * inv;
+        let t1 = (hi - q.o64) * inv;
+        let enter = t0.min(t1).max_element();
+        let start = enter - 0.01 * diag;
+        if enter.is_finite() && start > diag && (start as f32) < t_max {
+            let o = q.o64 + start * q.d64;
+            q.o = o.as_vec3();
+            q.o64 = q.o.as_dvec3();
+            q.t_shift = start as f32;
+            q.t_max = t_max - q.t_shift;
+        }
+        q
+    }
+
+    fn test(&self, h: Handle, q: &Query, best: &mut Closest) {
+        let n = self.tris.len() as Handle;
+        let limit = best.limit(q.t_max);
+        if h < n {
+            if let Some(hit) = self.tris.intersect(h as usize, q.o, q.d, limit) {
+                let object = self.tris.objects[h as usize];
+                best.offer(hit.t, object, Found::Triangle(h, hit));
+            }
+            return;
+        }
+        let shape = &self.shapes[(h - n) as usize];
+        match &shape.body {
+            Body::Solid(s) => {
+                let crossings = s.crossings(q.o64, q.d64);
+                if let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) {
+                    let t = c.t as f32;
+                    if t > 0.0 && t < limit {
+                        best.offer(t, shape.object, Found::Shape(h - n, *c));
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish(&self, q: &Query, best: &Closest) -> Option<SurfaceHit> {
+        let mut hit = match best.found {
+            Found::Nothing => return None,
+            Found::Triangle(tri, th) => self.tris.surface(tri as usize, th),
+            Found::Shape(i, c) => {
+                let shape = &self.shapes[i as usize];
+                match &shape.body {
+                    Body::Solid(s) => {
+                        let w = s.surface(q.o64, q.d64, c);
+                        SurfaceHit {
+                            t: best.t,
+                            p: w.p,
+                            ng: w.ng,
+                            ns: w.ng,
+                            uv: w.uv,
+                            material: s.material,
+                            object: shape.object,
+                            closed: s.is_closed(),
+                            p_error: w.p_error,
+                        }
+                    }
+                }
+            }
+        };
+        hit.t += q.t_shift;
+        Some(hit)
     }
 
     /// The closest hit with `0 < t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
-        let _ = (ray, t_max);
-        todo!()
+        let q = self.prepare(ray, t_max);
+        let mut best = Closest {
+            t: q.t_max,
+            object: u32::MAX,
+            found: Found::Nothing,
+        };
+        for h in 0..self.primitive_count() as Handle {
+            self.test(h, &q, &mut best);
+        }
+        self.finish(&q, &best)
+    }
+
+    /// How many times primitive `h` is crossed on `(0, t_max)`, and its
+    /// material.
+    fn crossings_on(&self, h: Handle, q: &Query) -> (u32, u32) {
+        let n = self.tris.len() as Handle;
+        if h < n {
+            let hit = self.tris.intersect(h as usize, q.o, q.d, q.t_max);
+            return (hit.is_some() as u32, self.tris.materials[h as usize]);
+        }
+        let shape = &self.shapes[(h - n) as usize];
+        match &shape.body {
+            Body::Solid(s) => {
+                let t_max = q.t_max as f64;
+                let c = s.crossings(q.o64, q.d64);
+                let count = c
+                    .as_slice()
+                    .iter()
+                    .filter(|c| c.t > 0.0 && c.t < t_max)
+                    .count();
+                (count as u32, s.material)
+            }
+        }
     }
 
     /// Product of the transmission `Kt` of every surface crossing on
     /// `(0, t_max)` (SPEC 4); stops early once all channels are below
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
-        let _ = (ray, t_max, cutoff);
-        todo!()
+        let q = self.prepare(ray, t_max);
+        let mut s = Color::ONE;
+        for h in 0..self.primitive_count() as Handle {
+            if let Some(done) = self.attenuate(h, &q, cutoff, &mut s) {
+                return done;
+            }
+        }
+        s
+    }
+
+    /// Multiplies `s` by primitive `h`'s crossings; `Some` when the query
+    /// can stop with that answer.
+    fn attenuate(&self, h: Handle, q: &Query, cutoff: f32, s: &mut Color) -> Option<Color> {
+        let (count, material) = self.crossings_on(h, q);
+        if count == 0 {
+            return None;
+        }
+        let kt = self
+            .transmission
+            .get(material as usize)
+            .copied()
+            .unwrap_or(Color::ZERO);
+        if kt == Color::ZERO {
+            return Some(Color::ZERO);
+        }
+        for _ in 0..count {
+            *s *= kt;
+        }
+        (s.max_element() < cutoff).then_some(*s)
     }
 
     pub fn bounds(&self) -> Aabb {
-        todo!()
+        self.bounds
     }
 }

@@ -1,0 +1,104 @@
+//! Floating-point error bounds for hit points, and the offset that keeps a
+//! secondary ray from re-hitting the surface it starts on (SPEC 2).
+//!
+//! Bounds follow pbrt-v4 (Pharr, Jakob, Humphreys, 4th ed., 6.8): every
+//! computed point carries a bound on its distance from the true surface, and
+//! spawned rays start that far away along the normal, rounded away from the
+//! surface. Nothing here is an absolute epsilon: every bound scales with the
+//! magnitudes involved, so a scene behaves the same at 1e-3 and 1e6 units.
+
+use glam::{DVec3, Vec3};
+
+/// Unit roundoff of f32 (half an ulp of 1).
+const UNIT_ROUNDOFF: f32 = f32::EPSILON * 0.5;
+
+/// pbrt's γ(n) = n·u / (1 - n·u): bounds the relative error of `n` f32
+/// operations.
+pub fn gamma(n: u32) -> f32 {
+    let nu = n as f32 * UNIT_ROUNDOFF;
+    nu / (1.0 - nu)
+}
+
+/// The smallest f32 greater than `x` (`x` itself for +inf and NaN).
+pub fn next_up(x: f32) -> f32 {
+    if x.is_nan() || x == f32::INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return f32::from_bits(1);
+    }
+    let bits = x.to_bits();
+    f32::from_bits(if x > 0.0 { bits + 1 } else { bits - 1 })
+}
+
+/// The largest f32 smaller than `x`.
+pub fn next_down(x: f32) -> f32 {
+    -next_up(-x)
+}
+
+/// Error bound along the normal of a point that was computed in f64 (with
+/// error small against `|p|` and `size`) and then rounded to f32: the f32
+/// rounding (half an ulp per component) dominates; `size`, the primitive's
+/// extent, covers points near the world origin where `|p|` is tiny. A 4×
+/// margin over the rounding keeps spawned origins clear of f64 root error.
+pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
+    let rounding = (p.x.abs() + p.y.abs() + p.z.abs()) * (f32::EPSILON as f64) * 2.0;
+    (rounding + size * 1e-11) as f32
+}
+
+/// `p` moved by `error` along `n` to the side of `dir`, each component then
+/// rounded one more ulp away from the surface so the rounding of the sum
+/// cannot pull it back (pbrt-v4 `OffsetRayOrigin`).
+pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
+    let mut offset = n * error;
+    if dir.dot(n) < 0.0 {
+        offset = -offset;
+    }
+    let moved = p + offset;
+    let away = |v: f32, o: f32| {
+        if o > 0.0 {
+            next_up(v)
+        } else if o < 0.0 {
+            next_down(v)
+        } else {
+            v
+        }
+    };
+    Vec3::new(
+        away(moved.x, offset.x),
+        away(moved.y, offset.y),
+        away(moved.z, offset.z),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_up_and_down_step_one_ulp() {
+        assert_eq!(next_up(1.0), 1.0 + f32::EPSILON);
+        assert_eq!(next_down(1.0), 1.0 - f32::EPSILON / 2.0);
+        assert_eq!(next_up(-1.0), -1.0 + f32::EPSILON / 2.0);
+        assert!(next_up(0.0) > 0.0);
+        assert!(next_down(0.0) < 0.0);
+        assert_eq!(next_up(f32::INFINITY), f32::INFINITY);
+    }
+
+    #[test]
+    fn gamma_matches_its_definition() {
+        let u = f32::EPSILON / 2.0;
+        assert_eq!(gamma(3), 3.0 * u / (1.0 - 3.0 * u));
+    }
+
+    #[test]
+    fn offset_goes_to_the_side_of_the_new_ray() {
+        let p = Vec3::new(1e5, 0.0, 0.0);
+        let n = Vec3::X;
+        let out = offset_origin(p, n, 0.01, Vec3::new(1.0, 1.0, 0.0));
+        let inside = offset_origin(p, n, 0.01, Vec3::new(-1.0, 1.0, 0.0));
+        assert!(out.x > p.x + 0.009);
+        assert!(inside.x < p.x - 0.009);
+        assert_eq!(out.y, 0.0);
+    }
+}

@@ -1,0 +1,301 @@
+//! Flattening the scene's node tree into world-space primitives (SPEC 2):
+//! matrices compose outer × inner, key-framed groups take their matrix at
+//! the render time, instances expand their subscene under the current
+//! matrix. An explicit stack (no recursion) handles any nesting depth;
+//! instance cycles and excessive instance depth are errors.
+
+use super::solid::Solid;
+use super::triangle::TriangleSet;
+use crate::diagnostics::Diagnostic;
+use crate::scene::{Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
+use glam::{DMat3, DMat4, Vec2, Vec3};
+use std::path::{Path, PathBuf};
+
+/// Instances may nest this deep (a chain of includes); beyond it the scene
+/// is rejected rather than expanded without bound.
+pub const MAX_INSTANCE_DEPTH: usize = 64;
+
+/// A primitive other than a triangle, with its object index.
+pub struct Analytic {
+    pub body: Body,
+    pub object: u32,
+}
+
+pub enum Body {
+    Solid(Solid),
+}
+
+#[derive(Default)]
+pub struct Flat {
+    pub tris: TriangleSet,
+    pub shapes: Vec<Analytic>,
+    /// Objects numbered so far (triangles and shapes, in file order,
+    /// including the degenerate ones left out).
+    pub objects: u32,
+}
+
+/// No instance above this node (index into `Flattener::chain`).
+const NO_INSTANCE: u32 = u32::MAX;
+
+struct Task<'a> {
+    node: &'a Node,
+    matrix: DMat4,
+    /// Innermost instance this node was reached through.
+    instance: u32,
+}
+
+struct Flattener<'a> {
+    scene: &'a Scene,
+    time: f64,
+    out: Flat,
+    /// Instances being expanded: (subscene, enclosing instance), a linked
+    /// list per stack entry for cycle detection.
+    chain: Vec<(SubsceneId, u32)>,
+    /// Per mesh vertex: its index in `out.tris.positions` for the current
+    /// placement, `u32::MAX` when not yet placed.
+    remap: Vec<u32>,
+}
+
+pub fn flatten(scene: &Scene, time: f64) -> Result<Flat, Diagnostic> {
+    let mut f = Flattener {
+        scene,
+        time,
+        out: Flat::default(),
+        chain: Vec::new(),
+        remap: Vec::new(),
+    };
+    let mut stack = vec![Task {
+        node: &scene.root,
+        matrix: DMat4::IDENTITY,
+        instance: NO_INSTANCE,
+    }];
+    while let Some(task) = stack.pop() {
+        f.visit(task, &mut stack)?;
+    }
+    Ok(f.out)
+}
+
+impl<'a> Flattener<'a> {
+    fn scene_path(&self) -> PathBuf {
+        self.scene
+            .files
+            .first()
+            .map_or_else(|| PathBuf::from("<scene>"), |f| f.path.clone())
+    }
+
+    fn visit(&mut self, task: Task<'a>, stack: &mut Vec<Task<'a>>) -> Result<(), Diagnostic> {
+        let Task {
+            node,
+            matrix,
+            instance,
+        } = task;
+        match node {
+            Node::Shape { shape, material } => self.add_shape(shape, matrix, *material),
+            Node::Triangles { mesh, tris } => self.add_triangles(*mesh, tris, matrix)?,
+            Node::Group {
+                transform,
+                children,
+            } => {
+                let m = matrix * self.group_matrix(transform)?;
+                push_children(stack, children, m, instance);
+            }
+            Node::Csg { children, .. } => push_children(stack, children, matrix, instance),
+            Node::Instance(id) => {
+                let link = self.enter_instance(*id, instance)?;
+                let sub = &self.scene.subscenes[*id as usize];
+                stack.push(Task {
+                    node: &sub.root,
+                    matrix,
+                    instance: link,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn group_matrix(&self, transform: &Transform) -> Result<DMat4, Diagnostic> {
+        match transform {
+            Transform::Static(m) => Ok(*m),
+            Transform::KeyFramed {
+                animation,
+                parameter,
+            } => match self.scene.animations.get(*animation as usize) {
+                Some(a) => Ok(a.matrix(*parameter, self.time)),
+                None => Err(Diagnostic::file_error(
+                    &self.scene_path(),
+                    format!(
+                        "key-framed group refers to key file #{animation}, which was not loaded"
+                    ),
+                )),
+            },
+        }
+    }
+
+    /// Checks the instance against the chain of instances it sits in and
+    /// returns its own chain link.
+    fn enter_instance(&mut self, id: SubsceneId, parent: u32) -> Result<u32, Diagnostic> {
+        let Some(sub) = self.scene.subscenes.get(id as usize) else {
+            return Err(Diagnostic::file_error(
+                &self.scene_path(),
+                format!("instance of subscene #{id}, which was not loaded"),
+            ));
+        };
+        let mut depth = 1;
+        let mut link = parent;
+        while link != NO_INSTANCE {
+            let (outer, up) = self.chain[link as usize];
+            if outer == id {
+                return Err(cycle_error(&sub.path));
+            }
+            depth += 1;
+            link = up;
+        }
+        if depth > MAX_INSTANCE_DEPTH {
+            return Err(Diagnostic::file_error(
+                &sub.path,
+                format!("ray-file instances nest deeper than {MAX_INSTANCE_DEPTH} levels"),
+            ));
+        }
+        self.chain.push((id, parent));
+        Ok((self.chain.len() - 1) as u32)
+    }
+
+    fn next_object(&mut self) -> u32 {
+        let id = self.out.objects;
+        self.out.objects = self.out.objects.saturating_add(1);
+        id
+    }
+
+    fn add_shape(&mut self, shape: &Shape, matrix: DMat4, material: u32) {
+        let object = self.next_object();
+        if let Some(solid) = Solid::from_shape(shape, matrix, material) {
+            self.out.shapes.push(Analytic {
+                body: Body::Solid(solid),
+                object,
+            });
+        }
+    }
+
+    /// Places the triangles' vertices in world space (each used vertex once
+    /// per placement) and appends the index triples.
+    fn add_triangles(
+        &mut self,
+        mesh_id: u32,
+        tris: &[Tri],
+        matrix: DMat4,
+    ) -> Result<(), Diagnostic> {
+        let Some(mesh) = self.scene.meshes.get(mesh_id as usize) else {
+            return Err(Diagnostic::file_error(
+                &self.scene_path(),
+                format!("triangles refer to vertex pool #{mesh_id}, which does not exist"),
+            ));
+        };
+        let normal_matrix = NormalMatrix::new(matrix);
+        let linear_ok = normal_matrix.is_some();
+        self.remap.clear();
+        self.remap.resize(mesh.positions.len(), u32::MAX);
+        for tri in tris {
+            let object = self.next_object();
+            let in_range = tri.v.iter().all(|&v| (v as usize) < mesh.positions.len());
+            if !in_range || !linear_ok {
+                continue;
+            }
+            let mut idx = [0u32; 3];
+            for (k, &v) in tri.v.iter().enumerate() {
+                idx[k] = self.place_vertex(mesh, v as usize, matrix, normal_matrix.as_ref());
+            }
+            let set = &mut self.out.tris;
+            set.indices.push(idx);
+            set.materials.push(tri.material);
+            set.objects.push(object);
+        }
+        Ok(())
+    }
+
+    fn place_vertex(
+        &mut self,
+        mesh: &Mesh,
+        v: usize,
+        matrix: DMat4,
+        nm: Option<&NormalMatrix>,
+    ) -> u32 {
+        if self.remap[v] != u32::MAX {
+            return self.remap[v];
+        }
+        let set = &mut self.out.tris;
+        let index = set.positions.len() as u32;
+        let p = matrix.transform_point3(mesh.positions[v].as_dvec3());
+        set.positions.push(p.as_vec3());
+        if !mesh.normals.is_empty() {
+            if set.normals.len() < index as usize {
+                set.normals.resize(index as usize, Vec3::ZERO);
+            }
+            let n = mesh.normals.get(v).copied().unwrap_or(Vec3::ZERO);
+            set.normals.push(nm.map_or(Vec3::ZERO, |m| m.apply(n)));
+        }
+        if !mesh.uvs.is_empty() {
+            if set.uvs.len() < index as usize {
+                set.uvs.resize(index as usize, Vec2::ZERO);
+            }
+            set.uvs.push(mesh.uvs.get(v).copied().unwrap_or(Vec2::ZERO));
+        }
+        self.remap[v] = index;
+        index
+    }
+}
+
+/// Takes vertex normals to world space: the inverse transpose divided by
+/// the (signed) cube root of its determinant. Without that factor the
+/// interpolated normals would point the same way (SPEC 2 normalises after
+/// interpolating), but a zero vertex normal is replaced at hit time by the
+/// unit world `ng`; with the factor, that stand-in is exactly the
+/// object-space unit `ng` transformed, for any similarity transform
+/// (including mirrors), so the interpolation weights match the SPEC.
+struct NormalMatrix {
+    m: DMat3,
+}
+
+impl NormalMatrix {
+    fn new(matrix: DMat4) -> Option<NormalMatrix> {
+        let linear = DMat3::from_mat4(matrix);
+        let det = linear.determinant();
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let it = linear.inverse().transpose();
+        let scale = it.determinant().cbrt();
+        Some(NormalMatrix {
+            m: it * (1.0 / scale),
+        })
+    }
+
+    fn apply(&self, n: Vec3) -> Vec3 {
+        if n == Vec3::ZERO {
+            return n;
+        }
+        (self.m * n.as_dvec3()).as_vec3()
+    }
+}
+
+fn push_children<'a>(
+    stack: &mut Vec<Task<'a>>,
+    children: &'a [Node],
+    matrix: DMat4,
+    instance: u32,
+) {
+    for child in children.iter().rev() {
+        stack.push(Task {
+            node: child,
+            matrix,
+            instance,
+        });
+    }
+}
+
+fn cycle_error(path: &Path) -> Diagnostic {
+    Diagnostic::file_error(
+        path,
+        "ray-file instance includes itself (directly or through other instances)",
+    )
+    .with_note("an instance cycle would expand forever; remove the instance that closes the loop")
+}

@@ -1,0 +1,250 @@
+//! Closed and open analytic shapes behind an object-to-world matrix
+//! (SPEC 2). Each shape kind is a canonical shape in its own module (unit
+//! sphere, cube `[-1,1]³`, frustum along `z ∈ [0,1]`, torus about `z`); the
+//! scene's centre, radii and axis go into the matrix, so one f64 object-space
+//! path handles rotation, translation and non-uniform scale, and normals
+//! come back through the inverse transpose.
+//!
+//! Shapes report every crossing of the whole line (sorted), so the same
+//! answer serves the closest hit, shadow counting and CSG classification.
+
+use super::error::{next_down, next_up, rounded_point_error};
+use super::{boxes, cone, sphere, torus, Aabb};
+use crate::scene::Shape;
+use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
+
+/// One crossing of a line with a surface: the line parameter and which part
+/// of the shape (box face, cone side or cap) it is on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Crossing {
+    pub t: f64,
+    pub part: u8,
+}
+
+/// Up to four crossings (the torus has the most), sorted by `t`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Crossings {
+    len: usize,
+    items: [Crossing; 4],
+}
+
+impl Crossings {
+    /// Appends a crossing; a fifth one (only possible by rounding) is
+    /// dropped.
+    pub fn push(&mut self, t: f64, part: u8) {
+        if self.len < self.items.len() {
+            self.items[self.len] = Crossing { t, part };
+            self.len += 1;
+        }
+    }
+
+    pub fn as_slice(&self) -> &[Crossing] {
+        &self.items[..self.len]
+    }
+
+    fn sort(&mut self) {
+        self.items[..self.len].sort_unstable_by(|a, b| a.t.total_cmp(&b.t));
+    }
+
+    fn offset(&mut self, dt: f64) {
+        for c in &mut self.items[..self.len] {
+            c.t += dt;
+        }
+    }
+}
+
+/// A point on a canonical shape: exact (re-projected) position, outward
+/// gradient (any length) and texture coordinate.
+pub struct LocalSurface {
+    pub p: DVec3,
+    pub n: DVec3,
+    pub uv: Vec2,
+}
+
+/// A point on a solid in world space.
+pub struct WorldSurface {
+    pub p: Vec3,
+    pub ng: Vec3,
+    pub uv: Vec2,
+    pub p_error: f32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolidKind {
+    Sphere,
+    Box,
+    Cone(cone::Frustum),
+    Torus(torus::Torus),
+}
+
+#[derive(Clone, Debug)]
+pub struct Solid {
+    pub kind: SolidKind,
+    pub material: u32,
+    to_world: DMat4,
+    to_object: DMat4,
+    /// Inverse transpose of `to_world`'s linear part.
+    normal_to_world: DMat3,
+    /// World-space diagonal of the bounds, for error bounds near the origin.
+    size: f64,
+}
+
+impl Solid {
+    /// `shape` under `matrix`; `None` for polygons and for shapes whose
+    /// matrix collapses them (zero radius or size, singular transform):
+    /// those cover no area and are left out.
+    pub fn from_shape(shape: &Shape, matrix: DMat4, material: u32) -> Option<Solid> {
+        let (kind, local) = match shape {
+            Shape::Sphere { center, radius } => (
+                SolidKind::Sphere,
+                DMat4::from_translation(*center) * DMat4::from_scale(DVec3::splat(*radius)),
+            ),
+            Shape::Box { center, size } => (
+                SolidKind::Box,
+                DMat4::from_translation(*center) * DMat4::from_scale(*size * 0.5),
+            ),
+            Shape::Cone {
+                base,
+                base_radius,
+                apex,
+                apex_radius,
+                capped,
+            } => {
+                let (frustum, local) =
+                    cone::Frustum::placed(*base, *base_radius, *apex, *apex_radius, *capped)?;
+                (SolidKind::Cone(frustum), local)
+            }
+            Shape::Torus {
+                center,
+                axis,
+                ring_radius,
+                tube_radius,
+            } => {
+                let (t, local) = torus::Torus::placed(*center, *axis, *ring_radius, *tube_radius)?;
+                (SolidKind::Torus(t), local)
+            }
+            Shape::Polygon { .. } => return None,
+        };
+        Solid::new(kind, matrix * local, material)
+    }
+
+    pub fn new(kind: SolidKind, to_world: DMat4, material: u32) -> Option<Solid> {
+        let det = to_world.determinant();
+        let scale = DMat3::from_mat4(to_world)
+            .to_cols_array()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        if !det.is_finite() || det.abs() <= (scale * 1e-12).powi(3) || !to_world.is_finite() {
+            return None;
+        }
+        let to_object = to_world.inverse();
+        let mut solid = Solid {
+            kind,
+            material,
+            to_world,
+            to_object,
+            normal_to_world: DMat3::from_mat4(to_object).transpose(),
+            size: 0.0,
+        };
+        let (lo, hi) = solid.world_bounds();
+        solid.size = (hi - lo).length();
+        Some(solid)
+    }
+
+    pub fn is_closed(&self) -> bool {
+        match &self.kind {
+            SolidKind::Cone(f) => f.capped,
+            _ => true,
+        }
+    }
+
+    fn local_bounds(&self) -> (DVec3, DVec3) {
+        match &self.kind {
+            SolidKind::Sphere | SolidKind::Box => (DVec3::splat(-1.0), DVec3::splat(1.0)),
+            SolidKind::Cone(f) => f.bounds(),
+            SolidKind::Torus(t) => t.bounds(),
+        }
+    }
+
+    fn world_bounds(&self) -> (DVec3, DVec3) {
+        let (lo, hi) = self.local_bounds();
+        let mut wlo = DVec3::INFINITY;
+        let mut whi = DVec3::NEG_INFINITY;
+        for i in 0..8 {
+            let corner = DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = self.to_world.transform_point3(corner);
+            wlo = wlo.min(w);
+            whi = whi.max(w);
+        }
+        (wlo, whi)
+    }
+
+    /// World bounds, rounded outward to f32.
+    pub fn bounds(&self) -> Aabb {
+        let (lo, hi) = self.world_bounds();
+        let pad = self.size * 1e-9;
+        let down = |v: f64| next_down((v - pad) as f32);
+        let up = |v: f64| next_up((v + pad) as f32);
+        Aabb {
+            min: Vec3::new(down(lo.x), down(lo.y), down(lo.z)),
+            max: Vec3::new(up(hi.x), up(hi.y), up(hi.z)),
+        }
+    }
+
+    /// Every crossing of the world line `o + t·d`, sorted. The line is first
+    /// taken to object space and its origin moved to the point nearest the
+    /// shape's centre, so the root finders work on numbers of the shape's
+    /// own size however far away the ray starts.
+    pub fn crossings(&self, o: DVec3, d: DVec3) -> Crossings {
+        let oc = self.to_object.transform_point3(o);
+        let dc = self.to_object.transform_vector3(d);
+        let dd = dc.length_squared();
+        let mut out = Crossings::default();
+        if dd == 0.0 || !dd.is_finite() {
+            return out;
+        }
+        let shift = (self.local_center() - oc).dot(dc) / dd;
+        let os = oc + shift * dc;
+        match &self.kind {
+            SolidKind::Sphere => sphere::crossings(os, dc, &mut out),
+            SolidKind::Box => boxes::crossings(os, dc, &mut out),
+            SolidKind::Cone(f) => f.crossings(os, dc, &mut out),
+            SolidKind::Torus(t) => t.crossings(os, dc, &mut out),
+        }
+        out.sort();
+        out.offset(shift);
+        out
+    }
+
+    fn local_center(&self) -> DVec3 {
+        match &self.kind {
+            SolidKind::Cone(_) => DVec3::new(0.0, 0.0, 0.5),
+            _ => DVec3::ZERO,
+        }
+    }
+
+    /// The world-space surface point of crossing `c` of the line `o + t·d`.
+    pub fn surface(&self, o: DVec3, d: DVec3, c: Crossing) -> WorldSurface {
+        let oc = self.to_object.transform_point3(o);
+        let dc = self.to_object.transform_vector3(d);
+        let approx = oc + c.t * dc;
+        let local = match &self.kind {
+            SolidKind::Sphere => sphere::surface(approx),
+            SolidKind::Box => boxes::surface(approx, c.part),
+            SolidKind::Cone(f) => f.surface(approx, c.part),
+            SolidKind::Torus(t) => t.surface(approx),
+        };
+        let p = self.to_world.transform_point3(local.p);
+        let ng = (self.normal_to_world * local.n).normalize_or(DVec3::Z);
+        WorldSurface {
+            p: p.as_vec3(),
+            ng: ng.as_vec3(),
+            uv: local.uv,
+            p_error: rounded_point_error(p, self.size),
+        }
+    }
+}
