@@ -1,1 +1,5 @@
 //! Acceleration structures: the bounding volume hierarchy.
+
+mod bvh;
+
+pub use bvh::Bvh;

@@ -6,6 +6,7 @@ use super::flatten::{flatten, Analytic, Body};
 use super::solid::Crossing;
 use super::triangle::{TriHit, TriangleSet};
 use super::{Aabb, Ray};
+use crate::accel::Bvh;
 use crate::diagnostics::Diagnostic;
 use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
@@ -62,6 +63,14 @@ enum Found {
 }
 
 impl Closest {
+    fn none(t_max: f32) -> Closest {
+        Closest {
+            t: t_max,
+            object: u32::MAX,
+            found: Found::Nothing,
+        }
+    }
+
     /// Hits are accepted up to and including the current best distance, so
     /// that exact ties can go to the earlier object (SPEC 2).
     fn limit(&self, t_max: f32) -> f32 {
@@ -96,6 +105,7 @@ struct Query {
 pub struct World {
     tris: TriangleSet,
     shapes: Vec<Analytic>,
+    bvh: Bvh,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
     bounds: Aabb,
@@ -110,12 +120,15 @@ impl World {
             tris: flat.tris,
             shapes: flat.shapes,
             transmission: scene.materials.iter().map(|m| m.transmission).collect(),
+            bvh: Bvh::default(),
             bounds: Aabb::EMPTY,
             objects: flat.objects,
         };
-        world.bounds = (0..world.primitive_count() as Handle)
+        let bounds: Vec<Aabb> = (0..world.primitive_count() as Handle)
             .map(|h| world.primitive_bounds(h))
-            .fold(Aabb::EMPTY, Aabb::union);
+            .collect();
+        world.bounds = bounds.iter().copied().fold(Aabb::EMPTY, Aabb::union);
+        world.bvh = Bvh::build(&bounds);
         Ok(world)
     }
 
@@ -144,6 +157,12 @@ impl World {
             + self.tris.memory_bytes()
             + self.shapes.capacity() * std::mem::size_of::<Analytic>()
             + self.transmission.capacity() * 12
+            + self.bvh.memory_bytes()
+    }
+
+    /// Nodes of the acceleration structure, for `prism info`.
+    pub fn bvh_node_count(&self) -> usize {
+        self.bvh.node_count()
     }
 
     fn primitive_bounds(&self, h: Handle) -> Aabb {
@@ -245,11 +264,19 @@ impl World {
     /// The closest hit with `0 < t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
-        let mut best = Closest {
-            t: q.t_max,
-            object: u32::MAX,
-            found: Found::Nothing,
-        };
+        let mut best = Closest::none(q.t_max);
+        self.bvh.closest(&Ray::new(q.o, q.d), q.t_max, |h| {
+            self.test(h, &q, &mut best);
+            best.t
+        });
+        self.finish(&q, &best)
+    }
+
+    /// `intersect` by testing every primitive, for checking the BVH.
+    #[cfg(test)]
+    pub(crate) fn intersect_brute_force(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
+        let q = self.prepare(ray, t_max);
+        let mut best = Closest::none(q.t_max);
         for h in 0..self.primitive_count() as Handle {
             self.test(h, &q, &mut best);
         }
@@ -283,6 +310,19 @@ impl World {
     /// `(0, t_max)` (SPEC 4); stops early once all channels are below
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
+        let q = self.prepare(ray, t_max);
+        let mut s = Color::ONE;
+        let mut done = None;
+        self.bvh.any(&Ray::new(q.o, q.d), q.t_max, |h| {
+            done = self.attenuate(h, &q, cutoff, &mut s);
+            done.is_some()
+        });
+        done.unwrap_or(s)
+    }
+
+    /// `transmittance` by testing every primitive, for checking the BVH.
+    #[cfg(test)]
+    pub(crate) fn transmittance_brute_force(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
         let q = self.prepare(ray, t_max);
         let mut s = Color::ONE;
         for h in 0..self.primitive_count() as Handle {
