@@ -53,7 +53,9 @@ fn parse_args() -> Result<Args, String> {
         return Err("usage: prism-raycast MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]".into());
     }
     let n = |i: usize| -> Result<f64, String> {
-        pos[i].parse().map_err(|_| format!("bad number `{}`", pos[i]))
+        pos[i]
+            .parse()
+            .map_err(|_| format!("bad number `{}`", pos[i]))
     };
     Ok(Args {
         mesh: PathBuf::from(&pos[0]),

@@ -34,7 +34,10 @@ fn scene_files() -> Vec<PathBuf> {
             if p.is_dir() {
                 stack.push(p);
             } else if matches!(
-                p.extension().and_then(|x| x.to_str()).map(str::to_ascii_lowercase).as_deref(),
+                p.extension()
+                    .and_then(|x| x.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
                 Some("ray") | Some("nff")
             ) {
                 out.push(p);
@@ -63,7 +66,15 @@ fn outcome(path: &Path, base: &Path) -> Outcome {
                 let first = loaded
                     .all_diagnostics()
                     .first()
-                    .map(|d| loaded.sources.render(d).lines().next().unwrap_or("").to_string())
+                    .map(|d| {
+                        loaded
+                            .sources
+                            .render(d)
+                            .lines()
+                            .next()
+                            .unwrap_or("")
+                            .to_string()
+                    })
                     .unwrap_or_default();
                 let status = match (&loaded.result, loaded.diagnostics.is_empty()) {
                     (Err(_), _) => "refused",
@@ -163,7 +174,10 @@ fn corpus_loads_as_expected() {
                 "{name}: expected {} `{}`, got {} `{}`",
                 e.status, e.first, o.status, o.first
             )),
-            None => regressions.push(format!("{name}: not in corpus_expected.tsv (got {})", o.status)),
+            None => regressions.push(format!(
+                "{name}: not in corpus_expected.tsv (got {})",
+                o.status
+            )),
         }
     }
     assert!(

@@ -4,7 +4,11 @@ use clap::{Args as ClapArgs, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "prism", version, about = "A Whitted ray tracer for course .ray scenes, NFF, OBJ and PLY")]
+#[command(
+    name = "prism",
+    version,
+    about = "A Whitted ray tracer for course .ray scenes, NFF, OBJ and PLY"
+)]
 pub struct Args {
     #[command(subcommand)]
     pub command: Command,

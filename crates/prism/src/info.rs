@@ -37,7 +37,10 @@ fn describe(scene: &Scene) -> String {
             );
         }
         None => {
-            let _ = writeln!(out, "camera:     none (an automatic camera frames the scene)");
+            let _ = writeln!(
+                out,
+                "camera:     none (an automatic camera frames the scene)"
+            );
         }
     }
     if let Some((w, h)) = scene.resolution {
@@ -46,7 +49,12 @@ fn describe(scene: &Scene) -> String {
     let c = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
     let _ = writeln!(out, "background: {}", c(scene.background));
     let _ = writeln!(out, "ambient:    {}", c(scene.ambient));
-    let _ = writeln!(out, "lights:     {}{}", scene.lights.len(), by_kind(&s.lights));
+    let _ = writeln!(
+        out,
+        "lights:     {}{}",
+        scene.lights.len(),
+        by_kind(&s.lights)
+    );
     let _ = writeln!(out, "materials:  {}", s.materials);
     let _ = writeln!(out, "textures:   {}", s.textures);
     let _ = writeln!(out, "shapes:     {}{}", s.shape_count(), by_kind(&s.shapes));
@@ -66,11 +74,26 @@ fn describe(scene: &Scene) -> String {
             FileRole::Texture => "texture",
             FileRole::MaterialLibrary => "materials",
         };
-        let _ = writeln!(out, "  {:<10} {} ({} bytes)", role, f.path.display(), f.bytes);
+        let _ = writeln!(
+            out,
+            "  {:<10} {} ({} bytes)",
+            role,
+            f.path.display(),
+            f.bytes
+        );
     }
-    let missing: Vec<_> = scene.textures.iter().filter(|t| t.image.is_none()).collect();
+    let missing: Vec<_> = scene
+        .textures
+        .iter()
+        .filter(|t| t.image.is_none())
+        .collect();
     for t in missing {
-        let _ = writeln!(out, "  {:<10} {} (missing: rendered untextured)", "texture", t.path.display());
+        let _ = writeln!(
+            out,
+            "  {:<10} {} (missing: rendered untextured)",
+            "texture",
+            t.path.display()
+        );
     }
     let _ = writeln!(out, "memory:     {}", bytes(scene.memory_bytes()));
     out

@@ -17,6 +17,13 @@ pub enum Detected {
 const SCAN_BYTES: usize = 1 << 20;
 
 pub fn detect(bytes: &[u8], path: &Path) -> Detected {
+    detect_with_hint(bytes, path, None)
+}
+
+/// Like [`detect`], for a file included by a file of format `hint`: a `.ray`
+/// file with nothing that tells a dialect apart (no counts, no materials, no
+/// dialect-c directive) takes the dialect of the file that includes it.
+pub fn detect_with_hint(bytes: &[u8], path: &Path, hint: Option<Format>) -> Detected {
     if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
         return Detected::Format(Format::Ply);
     }
@@ -27,7 +34,7 @@ pub fn detect(bytes: &[u8], path: &Path) -> Detected {
         Some(t) => t,
         None => {
             return match extension(path).as_str() {
-                "ray" => Detected::Format(Format::RayA2),
+                "ray" => Detected::Format(ray_hint(hint)),
                 "nff" => Detected::Format(Format::Nff),
                 "obj" => Detected::Format(Format::Obj),
                 _ => Detected::Unknown,
@@ -44,7 +51,7 @@ pub fn detect(bytes: &[u8], path: &Path) -> Detected {
         return Detected::Refused("a Rayshade scene");
     }
     if is_ray_directive_file(&text) {
-        return Detected::Format(ray_dialect(&text));
+        return Detected::Format(ray_dialect(&text, hint));
     }
     if looks_like_nff(&text) {
         return Detected::Format(Format::Nff);
@@ -55,7 +62,7 @@ pub fn detect(bytes: &[u8], path: &Path) -> Detected {
     match extension(path).as_str() {
         "nff" => Detected::Format(Format::Nff),
         "obj" => Detected::Format(Format::Obj),
-        "ray" => Detected::Format(ray_dialect(&text)),
+        "ray" => Detected::Format(ray_dialect(&text, hint)),
         _ => Detected::Unknown,
     }
 }
@@ -99,30 +106,35 @@ const C_MARKERS: &[&str] = &[
     "#shader",
 ];
 
-/// Rules 2-4 of ray-format.md section 0.
-fn ray_dialect(text: &str) -> Format {
-    if text.contains("//") {
-        return Format::RayC;
+fn ray_hint(hint: Option<Format>) -> Format {
+    match hint {
+        Some(f @ (Format::RayA1 | Format::RayA2 | Format::RayB | Format::RayC)) => f,
+        _ => Format::RayA2,
     }
+}
+
+/// Rules 2-4 of ray-format.md section 0, with the light arity weighed
+/// before `//` (an a2 notes file with `//` lines and 9-number point lights
+/// is a2), and materials without counts read as c: a2 and a1 need
+/// `#material_num` before any material, c has no counts.
+fn ray_dialect(text: &str, hint: Option<Format>) -> Format {
     let tokens: Vec<&str> = text.split_ascii_whitespace().collect();
     if tokens.iter().any(|t| C_MARKERS.contains(t)) {
         return Format::RayC;
     }
-    // Lights with 12/15/20 numbers (three colours) are dialect c.
-    if let Some(n) = first_arity(&tokens, "#light_point") {
-        if n == 15 {
-            return Format::RayC;
+    // Lights: c has three colours (15 / 12 / 20 numbers), the others one.
+    let mut light_says_c = None;
+    for (directive, c_arity) in [
+        ("#light_point", 15),
+        ("#light_dir", 12),
+        ("#light_spot", 20),
+    ] {
+        if let Some(n) = first_arity(&tokens, directive) {
+            light_says_c.get_or_insert(n == c_arity);
         }
     }
-    if let Some(n) = first_arity(&tokens, "#light_dir") {
-        if n == 12 {
-            return Format::RayC;
-        }
-    }
-    if let Some(n) = first_arity(&tokens, "#light_spot") {
-        if n == 20 {
-            return Format::RayC;
-        }
+    if light_says_c == Some(true) {
+        return Format::RayC;
     }
     let counts = tokens
         .iter()
@@ -137,7 +149,7 @@ fn ray_dialect(text: &str) -> Format {
                 == 16
     });
     // Numbers after `#material`, the texture index included: a1 and b have
-    // 15 + 1, a2 17 + 1.
+    // 15 + 1, a2 and c 17 + 1.
     let material = first_arity(&tokens, "#material");
     if counts || matrix_group {
         return match material {
@@ -145,17 +157,14 @@ fn ray_dialect(text: &str) -> Format {
             _ => Format::RayA2,
         };
     }
+    if light_says_c.is_none() && text.contains("//") {
+        return Format::RayC;
+    }
     match material {
-        Some(18) => Format::RayA2,
+        Some(18) => Format::RayC,
         Some(_) => Format::RayB,
-        // No materials and no counts: a pure include file, read as a2.
-        None => {
-            if first_arity(&tokens, "#shape_cylinder") == Some(9) {
-                Format::RayB
-            } else {
-                Format::RayA2
-            }
-        }
+        None if first_arity(&tokens, "#shape_cylinder") == Some(9) => Format::RayB,
+        None => ray_hint(hint),
     }
 }
 
@@ -254,6 +263,35 @@ mod tests {
         assert_eq!(
             d("#material 1 1 1 1 1 1 1 1 1 1 1 1 10 0 1 -1 m\n#shape_cylinder 0 0 0 0 0 1 0 1 1"),
             Detected::Format(Format::RayB)
+        );
+        // Course c sub-files have no c-only directive, but materials without
+        // counts, which a2 refuses.
+        assert_eq!(
+            d("#camera 0 0 0 0 0 0 0 0 0 0\n#material 0 0 0 .1 .1 .1 1 1 1 0 0 0 1 0 0 0 1 -1 !s!\n#shape_sphere 0 0 0 0 1"),
+            Detected::Format(Format::RayC)
+        );
+        // `//` lines in an a2 notes file do not make it c: its lights say a2.
+        assert_eq!(
+            d("#light_point 1 1 1 0 5 0 1 0 0\n// #camera 0 0 0\n"),
+            Detected::Format(Format::RayA2)
+        );
+    }
+
+    #[test]
+    fn featureless_includes_take_the_includers_dialect() {
+        let text = b"#ray_file_instance 0\n#shape_sphere 0 0 0 0 1";
+        let p = Path::new("sub.ray");
+        assert_eq!(
+            detect_with_hint(text, p, Some(Format::RayC)),
+            Detected::Format(Format::RayC)
+        );
+        assert_eq!(
+            detect_with_hint(text, p, Some(Format::RayA1)),
+            Detected::Format(Format::RayA1)
+        );
+        assert_eq!(
+            detect_with_hint(text, p, Some(Format::Nff)),
+            Detected::Format(Format::RayA2)
         );
     }
 

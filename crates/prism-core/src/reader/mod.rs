@@ -16,7 +16,7 @@ mod ray_c;
 mod ray_d;
 mod texture_file;
 
-pub use detect::{detect, Detected};
+pub use detect::{detect, detect_with_hint, Detected};
 
 use crate::diagnostics::{Diagnostic, Diagnostics, FileId, Severity, SourceMap, Span};
 use crate::scene::{
@@ -97,8 +97,9 @@ pub struct LoadContext {
     pub sources: SourceMap,
     pub diags: Diagnostics,
     top_dir: PathBuf,
-    /// Include chain for cycle detection (canonical paths).
-    stack: Vec<PathBuf>,
+    /// Include chain for cycle detection (canonical paths) and the format of
+    /// each file on it.
+    stack: Vec<(PathBuf, Format)>,
     textures: HashMap<PathBuf, TextureId>,
 }
 
@@ -150,7 +151,7 @@ impl LoadContext {
             role: FileRole::Scene(format),
             bytes: bytes.len() as u64,
         });
-        self.stack.push(canonical(path));
+        self.stack.push((canonical(path), format));
         let file = self.sources.add(path.to_path_buf(), bytes);
         let part = self.read_part(format, file, Role::TopLevel)?;
         self.stack.pop();
@@ -165,7 +166,8 @@ impl LoadContext {
     }
 
     fn detect_or_refuse(&self, path: &Path, bytes: &[u8]) -> Result<Format, Diagnostic> {
-        match detect(bytes, path) {
+        let hint = self.stack.last().map(|(_, f)| *f);
+        match detect_with_hint(bytes, path, hint) {
             Detected::Format(f) => Ok(f),
             Detected::Refused(what) => Err(Diagnostic::file_error(
                 path,
@@ -258,9 +260,10 @@ impl LoadContext {
     ) -> Result<SubsceneId, Diagnostic> {
         let path = self.resolve_or_error(name, span, including, "included file")?;
         let key = canonical(&path);
-        if let Some(at) = self.stack.iter().position(|p| *p == key) {
+        if let Some(at) = self.stack.iter().position(|(p, _)| *p == key) {
             let chain: Vec<String> = self.stack[at..]
                 .iter()
+                .map(|(p, _)| p)
                 .chain(std::iter::once(&key))
                 .map(|p| p.display().to_string())
                 .collect();
@@ -285,7 +288,7 @@ impl LoadContext {
             bytes: bytes.len() as u64,
         });
         let file = self.sources.add(path.clone(), bytes);
-        self.stack.push(key);
+        self.stack.push((key, format));
         let part = self.read_part(format, file, Role::Include);
         self.stack.pop();
         let part = part?;

@@ -48,7 +48,9 @@ impl Summary {
         let mut stack = vec![root];
         while let Some(node) = stack.pop() {
             match node {
-                Node::Shape { shape, .. } => *self.shapes.entry(shape.kind_name()).or_default() += 1,
+                Node::Shape { shape, .. } => {
+                    *self.shapes.entry(shape.kind_name()).or_default() += 1
+                }
                 Node::Triangles { tris, .. } => {
                     self.triangles += tris.len();
                     if !tris.is_empty() {
@@ -90,13 +92,22 @@ mod tests {
     fn counts_instances_once_per_use() {
         let mut scene = Scene::new(Format::RayA2);
         let mesh = scene.add_mesh(Mesh::default());
-        let tri = Tri { v: [0, 1, 2], material: 0 };
+        let tri = Tri {
+            v: [0, 1, 2],
+            material: 0,
+        };
         scene.subscenes.push(Subscene {
             path: "sub.ray".into(),
-            root: Node::group(vec![Node::Triangles { mesh, tris: vec![tri; 2] }]),
+            root: Node::group(vec![Node::Triangles {
+                mesh,
+                tris: vec![tri; 2],
+            }]),
         });
         let sphere = Node::Shape {
-            shape: Shape::Sphere { center: DVec3::ZERO, radius: 1.0 },
+            shape: Shape::Sphere {
+                center: DVec3::ZERO,
+                radius: 1.0,
+            },
             material: 0,
         };
         scene.root = Node::group(vec![sphere, Node::Instance(0), Node::Instance(0)]);
