@@ -16,6 +16,8 @@ pub struct Args {
 
 #[derive(Subcommand)]
 pub enum Command {
+    /// Render a scene to an image (the built-in scene when no file is given).
+    Render(RenderArgs),
     /// Load scene files, print their diagnostics and one summary line each.
     Check(CheckArgs),
     /// Describe a scene: dialect, counts, bounding box, camera, files, memory.
@@ -34,6 +36,58 @@ pub struct CheckArgs {
 #[derive(ClapArgs)]
 pub struct InfoArgs {
     pub file: PathBuf,
+    /// Treat warnings as errors.
+    #[arg(long)]
+    pub strict: bool,
+}
+
+#[derive(ClapArgs)]
+pub struct RenderArgs {
+    /// Scene file (.ray, .nff, .obj, .ply); omitted: the built-in scene.
+    pub scene: Option<PathBuf>,
+    /// Output image; the format follows the extension: .png .ppm .bmp .pfm .exr.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Image width (default 640, or the scene's own resolution).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (default 480, or the scene's own resolution).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (stratified, deterministic); 1 is the pixel centre.
+    #[arg(long, default_value_t = 1)]
+    pub samples: u32,
+    /// Recursion depth of the ray from the eye.
+    #[arg(long, default_value_t = 5)]
+    pub depth: u32,
+    /// Branches whose weight falls below this are not traced.
+    #[arg(long, default_value_t = 1e-4)]
+    pub cutoff: f32,
+    /// Ignore shadows (every shadow factor is 1).
+    #[arg(long)]
+    pub no_shadows: bool,
+    /// Shadow rays per sphere light (#light_sphere) for soft shadows.
+    #[arg(long, default_value_t = 1)]
+    pub light_samples: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Time in seconds for key-framed scenes.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+    /// Also write an auxiliary image (depth, normal or id) next to the output,
+    /// as OUTPUT-STEM.AOV.EXT.
+    #[arg(long)]
+    pub aov: Option<String>,
+    /// Replace the camera: "ex,ey,ez,lx,ly,lz,ux,uy,uz,half_angle_deg".
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera: Option<String>,
+    /// Replace the lights (repeatable): "point,x,y,z[,r,g,b]" or "dir,dx,dy,dz[,r,g,b]".
+    #[arg(long, allow_hyphen_values = true)]
+    pub light: Vec<String>,
+    /// No progress bar and no closing line.
+    #[arg(short, long)]
+    pub quiet: bool,
     /// Treat warnings as errors.
     #[arg(long)]
     pub strict: bool,

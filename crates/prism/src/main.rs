@@ -6,6 +6,7 @@
 mod check;
 mod cli;
 mod info;
+mod render;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -39,5 +40,6 @@ fn run(args: cli::Args) -> Result<(), Failure> {
     match args.command {
         cli::Command::Check(a) => check::run(&a),
         cli::Command::Info(a) => info::run(&a),
+        cli::Command::Render(a) => render::run(&a),
     }
 }
