@@ -291,7 +291,15 @@ impl LoadContext {
         self.stack.push((key, format));
         let part = self.read_part(format, file, Role::Include);
         self.stack.pop();
-        let part = part?;
+        let part = part.map_err(|e| {
+            if e.span.is_some_and(|s| s.file != including) {
+                let (line, _) = self.sources.line_col(span);
+                let here = self.sources.file(including).path.display();
+                e.with_note(format!("in the file included at {here}:{line}"))
+            } else {
+                e
+            }
+        })?;
         self.scene.subscenes.push(Subscene {
             path,
             root: Node::group(part.shapes),

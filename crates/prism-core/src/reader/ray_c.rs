@@ -374,15 +374,7 @@ impl<'a> Reader<'a> {
             "vertex" => self.vertex()?,
             "ray_file" => {
                 let t = self.lex.expect("the included ray file name")?;
-                let id = self.ctx.include(t.text, t.span, self.file).map_err(|e| {
-                    if e.span.is_some_and(|s| s.file != self.file) {
-                        let line = self.line_of(t.span);
-                        let here = self.ctx.path(self.file);
-                        e.with_note(format!("in the file included at {}:{line}", here.display()))
-                    } else {
-                        e
-                    }
-                })?;
+                let id = self.ctx.include(t.text, t.span, self.file)?;
                 self.ray_files.push(id);
             }
             _ => {
