@@ -4,16 +4,22 @@
 //! matrix. An explicit stack (no recursion) handles any nesting depth;
 //! instance cycles and excessive instance depth are errors.
 
+use super::csg::{Csg, CsgNode, Leaf};
+use super::polygon::Polygon;
 use super::solid::Solid;
 use super::triangle::TriangleSet;
 use crate::diagnostics::Diagnostic;
-use crate::scene::{Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
+use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
 /// Instances may nest this deep (a chain of includes); beyond it the scene
 /// is rejected rather than expanded without bound.
 pub const MAX_INSTANCE_DEPTH: usize = 64;
+
+/// CSG operators (and multi-child groups or instances inside them) may nest
+/// this deep; CSG is evaluated recursively per ray.
+pub const MAX_CSG_DEPTH: usize = 32;
 
 /// A primitive other than a triangle, with its object index.
 pub struct Analytic {
@@ -23,6 +29,18 @@ pub struct Analytic {
 
 pub enum Body {
     Solid(Solid),
+    Polygon(Polygon),
+    Csg(Csg),
+}
+
+impl Body {
+    pub fn memory_bytes(&self) -> usize {
+        match self {
+            Body::Solid(_) => 0,
+            Body::Polygon(p) => p.memory_bytes(),
+            Body::Csg(c) => c.memory_bytes(),
+        }
+    }
 }
 
 #[derive(Default)]
@@ -32,6 +50,16 @@ pub struct Flat {
     /// Objects numbered so far (triangles and shapes, in file order,
     /// including the degenerate ones left out).
     pub objects: u32,
+}
+
+/// What a node contributes to a CSG operation.
+enum Operand {
+    /// A volume: its index in `Csg::nodes`.
+    Volume(u32),
+    /// No volume (a degenerate shape): empties an intersection.
+    Empty,
+    /// Thin geometry only: not an operand.
+    Thin,
 }
 
 /// No instance above this node (index into `Flattener::chain`).
@@ -99,7 +127,26 @@ impl<'a> Flattener<'a> {
                 let m = matrix * self.group_matrix(transform)?;
                 push_children(stack, children, m, instance);
             }
-            Node::Csg { children, .. } => push_children(stack, children, matrix, instance),
+            Node::Csg { .. } => {
+                let object = self.next_object();
+                let mut csg = Csg::default();
+                let mut plain = Vec::new();
+                let operand = self.csg_operand(&mut csg, node, matrix, false, 0, &mut plain)?;
+                if let Operand::Volume(root) = operand {
+                    csg.root = root;
+                    self.out.shapes.push(Analytic {
+                        body: Body::Csg(csg),
+                        object,
+                    });
+                }
+                for (child, m) in plain.into_iter().rev() {
+                    stack.push(Task {
+                        node: child,
+                        matrix: m,
+                        instance,
+                    });
+                }
+            }
             Node::Instance(id) => {
                 let link = self.enter_instance(*id, instance)?;
                 let sub = &self.scene.subscenes[*id as usize];
@@ -168,11 +215,111 @@ impl<'a> Flattener<'a> {
 
     fn add_shape(&mut self, shape: &Shape, matrix: DMat4, material: u32) {
         let object = self.next_object();
-        if let Some(solid) = Solid::from_shape(shape, matrix, material) {
-            self.out.shapes.push(Analytic {
-                body: Body::Solid(solid),
-                object,
-            });
+        let body = match shape {
+            Shape::Polygon { vertices, normals } => {
+                place_polygon(vertices, normals.as_deref(), matrix, material).map(Body::Polygon)
+            }
+            _ => Solid::from_shape(shape, matrix, material).map(Body::Solid),
+        };
+        if let Some(body) = body {
+            self.out.shapes.push(Analytic { body, object });
+        }
+    }
+
+    /// Adds `node` as a CSG operand. Thin parts (triangles, polygons, open
+    /// cones) have no inside to classify: they are no operand at all, and
+    /// are handed back in `plain` to be rendered as ordinary primitives.
+    fn csg_operand(
+        &mut self,
+        csg: &mut Csg,
+        node: &'a Node,
+        matrix: DMat4,
+        flip: bool,
+        depth: usize,
+        plain: &mut Vec<(&'a Node, DMat4)>,
+    ) -> Result<Operand, Diagnostic> {
+        if depth > MAX_CSG_DEPTH {
+            return Err(Diagnostic::file_error(
+                &self.scene_path(),
+                format!("CSG operations nest deeper than {MAX_CSG_DEPTH} levels"),
+            ));
+        }
+        // Chains of one-child groups only compose matrices.
+        let (mut node, mut matrix) = (node, matrix);
+        while let Node::Group {
+            transform,
+            children,
+        } = node
+        {
+            if children.len() != 1 {
+                break;
+            }
+            matrix *= self.group_matrix(transform)?;
+            node = &children[0];
+        }
+        let (op, children): (CsgOp, Vec<(&'a Node, DMat4)>) = match node {
+            Node::Shape { shape, material } => {
+                if !shape.is_closed() {
+                    plain.push((node, matrix));
+                    return Ok(Operand::Thin);
+                }
+                let Some(solid) = Solid::from_shape(shape, matrix, *material) else {
+                    return Ok(Operand::Empty);
+                };
+                csg.leaves.push(Leaf { solid, flip });
+                csg.nodes.push(CsgNode::Leaf((csg.leaves.len() - 1) as u32));
+                return Ok(Operand::Volume((csg.nodes.len() - 1) as u32));
+            }
+            Node::Triangles { .. } => {
+                plain.push((node, matrix));
+                return Ok(Operand::Thin);
+            }
+            Node::Group {
+                transform,
+                children,
+            } => {
+                let m = matrix * self.group_matrix(transform)?;
+                (CsgOp::Union, children.iter().map(|c| (c, m)).collect())
+            }
+            Node::Instance(id) => match self.scene.subscenes.get(*id as usize) {
+                Some(sub) => (CsgOp::Union, vec![(&sub.root, matrix)]),
+                None => return Ok(Operand::Empty),
+            },
+            Node::Csg { op, children } => (*op, children.iter().map(|c| (c, matrix)).collect()),
+        };
+        let mut operands = Vec::with_capacity(children.len());
+        let mut seen = 0;
+        let mut empty = false;
+        for (child, m) in children {
+            let subtracted = op == CsgOp::Difference && seen > 0;
+            match self.csg_operand(csg, child, m, flip ^ subtracted, depth + 1, plain)? {
+                Operand::Thin => continue,
+                Operand::Volume(i) => operands.push(i),
+                // An empty operand empties an intersection, or a difference
+                // when it is the first one; elsewhere it changes nothing.
+                Operand::Empty
+                    if op == CsgOp::Intersection || op == CsgOp::Difference && seen == 0 =>
+                {
+                    return Ok(Operand::Empty)
+                }
+                Operand::Empty => empty = true,
+            }
+            seen += 1;
+        }
+        match operands.len() {
+            0 if empty => Ok(Operand::Empty),
+            0 => Ok(Operand::Thin),
+            1 => Ok(Operand::Volume(operands[0])),
+            n => {
+                let first = csg.operands.len() as u32;
+                csg.operands.extend_from_slice(&operands);
+                csg.nodes.push(CsgNode::Op {
+                    op,
+                    first,
+                    count: n as u32,
+                });
+                Ok(Operand::Volume((csg.nodes.len() - 1) as u32))
+            }
         }
     }
 
@@ -270,11 +417,29 @@ impl NormalMatrix {
     }
 
     fn apply(&self, n: Vec3) -> Vec3 {
-        if n == Vec3::ZERO {
-            return n;
-        }
-        (self.m * n.as_dvec3()).as_vec3()
+        self.apply64(n.as_dvec3()).as_vec3()
     }
+
+    fn apply64(&self, n: glam::DVec3) -> glam::DVec3 {
+        self.m * n
+    }
+}
+
+/// A polygon's vertices in world space, its `pp` normals through the
+/// normal matrix.
+fn place_polygon(
+    vertices: &[glam::DVec3],
+    normals: Option<&[glam::DVec3]>,
+    matrix: DMat4,
+    material: u32,
+) -> Option<Polygon> {
+    let world: Vec<glam::DVec3> = vertices
+        .iter()
+        .map(|v| matrix.transform_point3(*v))
+        .collect();
+    let nm = NormalMatrix::new(matrix)?;
+    let normals = normals.map(|ns| ns.iter().map(|n| nm.apply64(*n)).collect());
+    Polygon::new(&world, normals, material)
 }
 
 fn push_children<'a>(

@@ -4,8 +4,10 @@
 mod aabb;
 mod boxes;
 mod cone;
+mod csg;
 mod error;
 mod flatten;
+mod polygon;
 mod ray;
 mod solid;
 mod sphere;

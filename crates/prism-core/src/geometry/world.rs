@@ -1,9 +1,10 @@
 //! The scene flattened for rendering: every shape in world space (or with
 //! its object-to-world matrix), behind one acceleration structure.
 
+use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
-use super::solid::Crossing;
+use super::solid::{Crossing, WorldSurface};
 use super::triangle::{TriHit, TriangleSet};
 use super::{Aabb, Ray};
 use crate::accel::Bvh;
@@ -59,7 +60,9 @@ struct Closest {
 enum Found {
     Nothing,
     Triangle(u32, TriHit),
-    Shape(u32, Crossing),
+    Solid(u32, Crossing),
+    Polygon(u32, f64),
+    Csg(u32, Event),
 }
 
 impl Closest {
@@ -156,6 +159,11 @@ impl World {
         std::mem::size_of::<World>()
             + self.tris.memory_bytes()
             + self.shapes.capacity() * std::mem::size_of::<Analytic>()
+            + self
+                .shapes
+                .iter()
+                .map(|s| s.body.memory_bytes())
+                .sum::<usize>()
             + self.transmission.capacity() * 12
             + self.bvh.memory_bytes()
     }
@@ -172,6 +180,8 @@ impl World {
         } else {
             match &self.shapes[(h - n) as usize].body {
                 Body::Solid(s) => s.bounds(),
+                Body::Polygon(p) => p.bounds(),
+                Body::Csg(c) => c.bounds(),
             }
         }
     }
@@ -219,41 +229,75 @@ impl World {
             }
             return;
         }
-        let shape = &self.shapes[(h - n) as usize];
-        match &shape.body {
+        let i = h - n;
+        let shape = &self.shapes[i as usize];
+        let (t, found) = match &shape.body {
             Body::Solid(s) => {
                 let crossings = s.crossings(q.o64, q.d64);
-                if let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) {
-                    let t = c.t as f32;
-                    if t > 0.0 && t < limit {
-                        best.offer(t, shape.object, Found::Shape(h - n, *c));
-                    }
-                }
+                let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) else {
+                    return;
+                };
+                (c.t as f32, Found::Solid(i, *c))
             }
+            Body::Polygon(p) => match p.crossing(q.o64, q.d64) {
+                Some(t) if t > 0.0 => (t as f32, Found::Polygon(i, t)),
+                _ => return,
+            },
+            Body::Csg(c) => match first_after_zero(&c.events(q.o64, q.d64), limit) {
+                Some((t, e)) => (t, Found::Csg(i, e)),
+                None => return,
+            },
+        };
+        if t > 0.0 && t < limit {
+            best.offer(t, shape.object, found);
         }
     }
 
     fn finish(&self, q: &Query, best: &Closest) -> Option<SurfaceHit> {
+        let solid_hit = |w: WorldSurface, material: u32, object: u32, closed: bool| SurfaceHit {
+            t: best.t,
+            p: w.p,
+            ng: w.ng,
+            ns: w.ng,
+            uv: w.uv,
+            material,
+            object,
+            closed,
+            p_error: w.p_error,
+        };
+        let object = |i: u32| self.shapes[i as usize].object;
         let mut hit = match best.found {
             Found::Nothing => return None,
             Found::Triangle(tri, th) => self.tris.surface(tri as usize, th),
-            Found::Shape(i, c) => {
-                let shape = &self.shapes[i as usize];
-                match &shape.body {
-                    Body::Solid(s) => {
-                        let w = s.surface(q.o64, q.d64, c);
-                        SurfaceHit {
-                            t: best.t,
-                            p: w.p,
-                            ng: w.ng,
-                            ns: w.ng,
-                            uv: w.uv,
-                            material: s.material,
-                            object: shape.object,
-                            closed: s.is_closed(),
-                            p_error: w.p_error,
-                        }
-                    }
+            Found::Solid(i, c) => {
+                let Body::Solid(s) = &self.shapes[i as usize].body else {
+                    return None;
+                };
+                let w = s.surface(q.o64, q.d64, c);
+                solid_hit(w, s.material, object(i), s.is_closed())
+            }
+            Found::Csg(i, e) => {
+                let Body::Csg(c) = &self.shapes[i as usize].body else {
+                    return None;
+                };
+                let (w, material) = c.surface(q.o64, q.d64, &e);
+                solid_hit(w, material, object(i), true)
+            }
+            Found::Polygon(i, t) => {
+                let Body::Polygon(p) = &self.shapes[i as usize].body else {
+                    return None;
+                };
+                let ph = p.surface(q.o64, q.d64, t);
+                SurfaceHit {
+                    t: best.t,
+                    p: ph.p,
+                    ng: ph.ng,
+                    ns: ph.ns,
+                    uv: Vec2::ZERO,
+                    material: p.material,
+                    object: object(i),
+                    closed: false,
+                    p_error: ph.p_error,
                 }
             }
         };
@@ -283,29 +327,6 @@ impl World {
         self.finish(&q, &best)
     }
 
-    /// How many times primitive `h` is crossed on `(0, t_max)`, and its
-    /// material.
-    fn crossings_on(&self, h: Handle, q: &Query) -> (u32, u32) {
-        let n = self.tris.len() as Handle;
-        if h < n {
-            let hit = self.tris.intersect(h as usize, q.o, q.d, q.t_max);
-            return (hit.is_some() as u32, self.tris.materials[h as usize]);
-        }
-        let shape = &self.shapes[(h - n) as usize];
-        match &shape.body {
-            Body::Solid(s) => {
-                let t_max = q.t_max as f64;
-                let c = s.crossings(q.o64, q.d64);
-                let count = c
-                    .as_slice()
-                    .iter()
-                    .filter(|c| c.t > 0.0 && c.t < t_max)
-                    .count();
-                (count as u32, s.material)
-            }
-        }
-    }
-
     /// Product of the transmission `Kt` of every surface crossing on
     /// `(0, t_max)` (SPEC 4); stops early once all channels are below
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
@@ -333,10 +354,40 @@ impl World {
         s
     }
 
-    /// Multiplies `s` by primitive `h`'s crossings; `Some` when the query
-    /// can stop with that answer.
+    /// Multiplies `s` by the transmission of every crossing of primitive
+    /// `h` on `(0, t_max)`; `Some` when the query can stop with that answer.
     fn attenuate(&self, h: Handle, q: &Query, cutoff: f32, s: &mut Color) -> Option<Color> {
-        let (count, material) = self.crossings_on(h, q);
+        let n = self.tris.len() as Handle;
+        if h < n {
+            self.tris.intersect(h as usize, q.o, q.d, q.t_max)?;
+            return self.cross(self.tris.materials[h as usize], 1, cutoff, s);
+        }
+        let t_max = q.t_max as f64;
+        let on_segment = |t: f64| t > 0.0 && t < t_max;
+        match &self.shapes[(h - n) as usize].body {
+            Body::Solid(solid) => {
+                let c = solid.crossings(q.o64, q.d64);
+                let count = c.as_slice().iter().filter(|c| on_segment(c.t)).count();
+                self.cross(solid.material, count as u32, cutoff, s)
+            }
+            Body::Polygon(p) => match p.crossing(q.o64, q.d64) {
+                Some(t) if on_segment(t) => self.cross(p.material, 1, cutoff, s),
+                _ => None,
+            },
+            Body::Csg(c) => {
+                let events = c.events(q.o64, q.d64);
+                for e in events.as_slice().iter().filter(|e| on_segment(e.t)) {
+                    if let Some(done) = self.cross(c.material(e), 1, cutoff, s) {
+                        return Some(done);
+                    }
+                }
+                None
+            }
+        }
+    }
+
+    /// `count` crossings of a surface of `material`.
+    fn cross(&self, material: u32, count: u32, cutoff: f32, s: &mut Color) -> Option<Color> {
         if count == 0 {
             return None;
         }

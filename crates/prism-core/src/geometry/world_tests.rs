@@ -274,3 +274,323 @@ fn transmittance_counts_closed_shapes_twice_and_triangles_once() {
     let w = World::build(&dim, 0.0).unwrap();
     assert_eq!(w.transmittance(&r, f32::INFINITY, 0.0), Color::ZERO);
 }
+
+fn csg(op: crate::scene::CsgOp, children: Vec<Node>) -> Node {
+    Node::Csg { op, children }
+}
+
+fn two_spheres(op: crate::scene::CsgOp, material: u32) -> Scene {
+    scene_with(vec![csg(
+        op,
+        vec![
+            sphere(DVec3::ZERO, 1.0, material),
+            sphere(DVec3::new(1.0, 0.0, 0.0), 1.0, material),
+        ],
+    )])
+}
+
+#[test]
+fn csg_intersection_of_two_unit_spheres_along_x() {
+    use crate::scene::CsgOp;
+    let w = World::build(&two_spheres(CsgOp::Intersection, 1), 0.0).unwrap();
+    // The lens spans x in [0, 1]: entered through B's surface at x = 0.
+    let h = w
+        .intersect(&ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.p, h.ng), (5.0, Vec3::ZERO, Vec3::NEG_X));
+    assert!(h.closed);
+    // From inside, left through A's surface at x = 1.
+    let h = w
+        .intersect(&ray([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng), (0.5, Vec3::X));
+    // Off the lens (inside A only) a ray toward -x misses it.
+    assert!(w
+        .intersect(&ray([-0.5, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .is_none());
+    // Shadow rays cross it twice, not four times.
+    let kt = Color::new(0.5, 0.25, 1.0);
+    let r = ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+    assert_eq!(w.transmittance(&r, f32::INFINITY, 0.0), kt * kt);
+    assert_eq!(w.object_count(), 1);
+}
+
+#[test]
+fn csg_difference_flips_the_subtracted_normals() {
+    use crate::scene::CsgOp;
+    let w = World::build(&two_spheres(CsgOp::Difference, 0), 0.0).unwrap();
+    let h = w
+        .intersect(&ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng), (4.0, Vec3::NEG_X));
+    // Leaving the result where B begins: B's normal there is -x, flipped.
+    let h = w
+        .intersect(&ray([-0.5, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.p, h.ng), (0.5, Vec3::ZERO, Vec3::X));
+    // Inside the removed part nothing more of the result lies ahead.
+    assert!(w
+        .intersect(&ray([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .is_none());
+    // Toward -x from inside the hole: re-enter the result at x = 0, normal
+    // (flipped B) facing the ray.
+    let h = w
+        .intersect(&ray([0.5, 0.0, 0.0], [-1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng), (0.5, Vec3::X));
+}
+
+#[test]
+fn csg_union_hides_inner_surfaces_and_shared_faces() {
+    use crate::scene::CsgOp;
+    let w = World::build(&two_spheres(CsgOp::Union, 1), 0.0).unwrap();
+    let h = w
+        .intersect(&ray([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng), (1.5, Vec3::X));
+    let kt = Color::new(0.5, 0.25, 1.0);
+    let r = ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+    assert_eq!(w.transmittance(&r, f32::INFINITY, 0.0), kt * kt);
+    // Two boxes sharing the face x = 0: no surface there.
+    let cube = |x: f64| Node::Shape {
+        shape: Shape::Box {
+            center: DVec3::new(x, 0.0, 0.0),
+            size: DVec3::ONE,
+        },
+        material: 0,
+    };
+    let s = scene_with(vec![csg(CsgOp::Union, vec![cube(-0.5), cube(0.5)])]);
+    let w = World::build(&s, 0.0).unwrap();
+    let h = w
+        .intersect(&ray([-0.75, 0.1, 0.1], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng), (1.75, Vec3::X));
+}
+
+#[test]
+fn csg_children_keep_their_transforms_and_thin_parts_render_plainly() {
+    use crate::scene::CsgOp;
+    let mut s = scene_with(vec![]);
+    let tri = triangles(
+        &mut s,
+        &[[-1.0, -1.0, 5.0], [1.0, -1.0, 5.0], [0.0, 1.0, 5.0]],
+        0,
+    );
+    let moved = group(
+        DMat4::from_translation(DVec3::new(1.0, 0.0, 0.0)),
+        vec![sphere(DVec3::ZERO, 1.0, 0)],
+    );
+    s.root = Node::group(vec![csg(
+        CsgOp::Intersection,
+        vec![sphere(DVec3::ZERO, 1.0, 0), moved, tri],
+    )]);
+    let w = World::build(&s, 0.0).unwrap();
+    let h = w
+        .intersect(&ray([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.object), (5.0, 0));
+    let h = w
+        .intersect(&ray([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]), f32::INFINITY)
+        .unwrap();
+    assert!((h.t - 5.0).abs() < 1e-6 && !h.closed && h.object == 1);
+}
+
+#[test]
+fn nff_polygons_are_thin_concave_and_interpolate_pp_normals() {
+    let l = [
+        [0.0, 0.0],
+        [2.0, 0.0],
+        [2.0, 1.0],
+        [1.0, 1.0],
+        [1.0, 2.0],
+        [0.0, 2.0],
+    ];
+    let vertices: Vec<DVec3> = l.iter().map(|v| DVec3::new(v[0], v[1], 0.0)).collect();
+    let normals = vec![DVec3::Z; 6];
+    let s = scene_with(vec![Node::Shape {
+        shape: Shape::Polygon {
+            vertices,
+            normals: Some(normals),
+        },
+        material: 1,
+    }]);
+    let w = World::build(&s, 0.0).unwrap();
+    let h = w
+        .intersect(&ray([0.5, 1.5, 3.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.t, h.ng, h.ns, h.closed), (3.0, Vec3::Z, Vec3::Z, false));
+    assert!(w
+        .intersect(&ray([1.5, 1.5, 3.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .is_none());
+    let kt = Color::new(0.5, 0.25, 1.0);
+    assert_eq!(
+        w.transmittance(&ray([0.5, 0.5, 3.0], [0.0, 0.0, -1.0]), 10.0, 0.0),
+        kt
+    );
+}
+
+/// Deterministic xorshift for randomized tests.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    pub fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+
+    pub fn vec(&mut self, lo: f64, hi: f64) -> DVec3 {
+        DVec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+    }
+
+    pub fn unit(&mut self) -> DVec3 {
+        loop {
+            let v = self.vec(-1.0, 1.0);
+            if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+}
+
+fn random_transform(rng: &mut Rng) -> DMat4 {
+    let rot = DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0));
+    let scale = DMat4::from_scale(rng.vec(0.5, 2.0));
+    DMat4::from_translation(rng.vec(-8.0, 8.0)) * rot * scale
+}
+
+fn random_shape(rng: &mut Rng, kind: usize) -> Node {
+    use crate::scene::CsgOp;
+    let material = (rng.next() * 2.0) as u32;
+    let shape = match kind {
+        0 => Shape::Sphere {
+            center: rng.vec(-1.0, 1.0),
+            radius: rng.range(0.3, 1.5),
+        },
+        1 => Shape::Box {
+            center: rng.vec(-1.0, 1.0),
+            size: rng.vec(0.2, 2.0),
+        },
+        2 => Shape::Cone {
+            base: rng.vec(-1.0, 1.0),
+            base_radius: rng.range(0.0, 1.0),
+            apex: rng.vec(-1.0, 1.0),
+            apex_radius: rng.range(0.1, 1.0),
+            capped: rng.next() < 0.5,
+        },
+        3 => Shape::Torus {
+            center: rng.vec(-1.0, 1.0),
+            axis: rng.unit(),
+            ring_radius: rng.range(0.5, 1.5),
+            tube_radius: rng.range(0.1, 0.5),
+        },
+        4 => {
+            let c = rng.vec(-1.0, 1.0);
+            let (u, v) = rng.unit().any_orthonormal_pair();
+            let n = 3 + (rng.next() * 6.0) as usize;
+            let vertices = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = rng.range(0.3, 1.5);
+                    c + r * (a.cos() * u + a.sin() * v)
+                })
+                .collect();
+            Shape::Polygon {
+                vertices,
+                normals: None,
+            }
+        }
+        _ => {
+            let op =
+                [CsgOp::Union, CsgOp::Intersection, CsgOp::Difference][(rng.next() * 3.0) as usize];
+            let (ka, kb) = ((rng.next() * 2.0) as usize, (rng.next() * 2.0) as usize);
+            let a = random_shape(rng, ka);
+            let b = random_shape(rng, kb);
+            let c = random_shape(rng, 3);
+            return csg(op, vec![a, b, c]);
+        }
+    };
+    Node::Shape { shape, material }
+}
+
+/// A random scene of every primitive kind, each under a random transform,
+/// plus a cloud of random triangles.
+fn random_scene(seed: u64, per_kind: usize) -> Scene {
+    let mut rng = Rng::new(seed);
+    let mut s = scene_with(vec![]);
+    let mut nodes = Vec::new();
+    for kind in 0..6 {
+        for _ in 0..per_kind {
+            let m = random_transform(&mut rng);
+            nodes.push(group(m, vec![random_shape(&mut rng, kind)]));
+        }
+    }
+    let mut verts = Vec::new();
+    for _ in 0..per_kind * 10 {
+        let c = rng.vec(-10.0, 10.0);
+        for _ in 0..3 {
+            verts.push((c + rng.vec(-1.5, 1.5)).as_vec3().to_array());
+        }
+    }
+    let tris = triangles(&mut s, &verts, 1);
+    nodes.insert(nodes.len() / 2, tris);
+    s.root = Node::group(nodes);
+    s
+}
+
+fn random_ray(rng: &mut Rng) -> Ray {
+    let o = rng.vec(-14.0, 14.0);
+    let target = rng.vec(-8.0, 8.0);
+    Ray::new(o.as_vec3(), (target - o).normalize().as_vec3())
+}
+
+#[test]
+fn bvh_closest_hit_equals_brute_force_on_random_scenes() {
+    for seed in 1..=4 {
+        let w = World::build(&random_scene(seed, 12), 0.0).unwrap();
+        let mut rng = Rng::new(seed * 77);
+        let mut hits = 0;
+        for _ in 0..3000 {
+            let r = random_ray(&mut rng);
+            let t_max = if rng.next() < 0.3 {
+                rng.range(1.0, 20.0) as f32
+            } else {
+                f32::INFINITY
+            };
+            let fast = w.intersect(&r, t_max);
+            let slow = w.intersect_brute_force(&r, t_max);
+            assert_eq!(fast, slow, "seed {seed} ray {r:?}");
+            hits += fast.is_some() as usize;
+        }
+        assert!(hits > 1000, "too few hits to mean anything: {hits}");
+    }
+}
+
+#[test]
+fn bvh_transmittance_equals_brute_force_on_random_scenes() {
+    for seed in 5..=7 {
+        let w = World::build(&random_scene(seed, 12), 0.0).unwrap();
+        let mut rng = Rng::new(seed * 31);
+        let mut partial = 0;
+        for _ in 0..3000 {
+            let r = random_ray(&mut rng);
+            let t_max = rng.range(2.0, 40.0) as f32;
+            // Without a cut-off the product does not depend on the order.
+            let fast = w.transmittance(&r, t_max, 0.0);
+            let slow = w.transmittance_brute_force(&r, t_max, 0.0);
+            let tol = 1e-6 * slow.max_element().max(1e-30);
+            assert!((fast - slow).abs().max_element() <= tol, "{fast} vs {slow}");
+            partial += (fast != Color::ZERO && fast != Color::ONE) as usize;
+        }
+        assert!(partial > 50, "too few translucent crossings: {partial}");
+    }
+}
