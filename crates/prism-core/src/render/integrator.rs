@@ -90,7 +90,7 @@ impl<'a> Whitted<'a> {
         }
         let transmitted_weight = weight * s.transmission;
         if self.worth_tracing(transmitted_weight) {
-            if let Some(t) = self.transmitted_direction(ray, hit, n) {
+            if let Some(t) = self.transmitted_direction(ray, hit) {
                 let next = Ray::new(hit.spawn_origin(t), t);
                 st.stats.transmitted += 1;
                 color += s.transmission * self.trace(&next, depth - 1, transmitted_weight, st);
@@ -107,13 +107,15 @@ impl<'a> Whitted<'a> {
     }
 
     /// Thin surfaces pass the ray straight on; closed ones bend it by Snell's
-    /// law, `None` on total internal reflection.
-    fn transmitted_direction(&self, ray: &Ray, hit: &SurfaceHit, n: Vec3) -> Option<Vec3> {
+    /// law about the facing shading normal, `None` on total internal
+    /// reflection.
+    pub(crate) fn transmitted_direction(&self, ray: &Ray, hit: &SurfaceHit) -> Option<Vec3> {
         if !hit.closed {
             return Some(ray.dir);
         }
+        let w = -ray.dir;
         let eta = relative_ior(ray.dir, hit.ng, self.material(hit).ior);
-        refract(n, -ray.dir, eta)
+        refract(face_forward(hit.ns, w), w, eta)
     }
 
     /// One light's direct and back-lighting terms at `hit`, shadowed.

@@ -221,6 +221,9 @@ fn copy_tile(film: &mut Film, tile: Tile, pixels: &[Color]) {
 }
 
 #[cfg(test)]
+mod render_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
