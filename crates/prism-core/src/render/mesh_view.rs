@@ -2,7 +2,7 @@
 //! `--camera` / `--light` override strings.
 
 use crate::geometry::Aabb;
-use crate::scene::{Attenuation, Camera, Color, Light, LightKind};
+use crate::scene::{Attenuation, Camera, Color, Light, LightKind, Scene};
 use glam::{DVec3, Vec3};
 
 /// Half-height angle of the automatic camera: 30°.
@@ -46,6 +46,18 @@ pub fn auto_light() -> Light {
         },
         Color::ONE,
     )
+}
+
+/// Gives a scene read from a mesh file (which has neither) the automatic
+/// camera and light: the camera only if it has none, the light only if it
+/// has no lights. `--camera` / `--light` replace them afterwards.
+pub fn frame_mesh(scene: &mut Scene, bounds: Aabb, aspect: f64) {
+    if scene.camera.is_none() {
+        scene.camera = Some(auto_camera(bounds, aspect));
+    }
+    if scene.lights.is_empty() {
+        scene.lights.push(auto_light());
+    }
 }
 
 /// `--camera "ex,ey,ez,lx,ly,lz,ux,uy,uz,half_angle_deg"`: eye, look-at
@@ -167,6 +179,20 @@ mod tests {
         };
         // Travels away from the viewer (-z), downward and rightward.
         assert!(direction.z < 0.0 && direction.y < 0.0 && direction.x > 0.0);
+    }
+
+    #[test]
+    fn meshes_get_a_camera_and_a_light_only_when_missing() {
+        let mut s = Scene::new(crate::scene::Format::Obj);
+        frame_mesh(&mut s, Aabb::EMPTY, 1.0);
+        assert_eq!(s.camera, Some(auto_camera(Aabb::EMPTY, 1.0)));
+        assert_eq!(s.lights, vec![auto_light()]);
+        let own = parse_light("point,0,5,0").unwrap();
+        s.lights = vec![own.clone()];
+        s.camera = None;
+        frame_mesh(&mut s, Aabb::EMPTY, 2.0);
+        assert_eq!(s.lights, vec![own]);
+        assert_eq!(s.camera, Some(auto_camera(Aabb::EMPTY, 2.0)));
     }
 
     #[test]

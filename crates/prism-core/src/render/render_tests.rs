@@ -486,3 +486,32 @@ fn scene_without_camera_gets_the_automatic_one() {
     assert_eq!(out.image.get(4, 4), Color::ONE);
     assert_eq!(out.image.get(0, 0), Color::ZERO);
 }
+
+#[test]
+fn deepest_recursion_between_parallel_mirrors() {
+    // Two perfect mirrors (Ks = 1, weight never drops) at z = -1 and z = +1
+    // facing each other, each glowing Ke = 0.001; the eye between them looks
+    // down -z. The camera ray (depth D) and its D reflections make D + 1
+    // hits, each adding Ke: at D = MAX_DEPTH = 256, 257·0.001 = 0.257. This
+    // also checks that the deepest allowed recursion fits the worker stack.
+    let mut s = Scene::new(Format::RayA2);
+    let m = s.add_material(Material {
+        emissive: Color::splat(0.001),
+        ..material(0.0, Color::ZERO, 1.0, 1.0)
+    });
+    let back = square(&mut s, Vec3::new(0.0, 0.0, -1.0), Vec3::X, Vec3::Y, 10.0, m);
+    let front = square(&mut s, Vec3::new(0.0, 0.0, 1.0), Vec3::Y, Vec3::X, 10.0, m);
+    s.root = Node::group(vec![back, front]);
+    s.camera = Some(camera(DVec3::ZERO, DVec3::NEG_Z, 10.0));
+    let o = RenderOptions {
+        depth: options::MAX_DEPTH,
+        ..options(1, 1)
+    };
+    let out = run(&s, &o);
+    assert!(
+        (out.image.get(0, 0).x - 0.257).abs() < 1e-5,
+        "{}",
+        out.image.get(0, 0)
+    );
+    assert_eq!(out.stats.reflected, 256);
+}

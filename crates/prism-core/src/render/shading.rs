@@ -54,6 +54,9 @@ pub fn light_response(
         s.diffuse * il_diffuse * m.dot(l).max(0.0)
             + s.specular * il_specular * phong_specular(m, l, w, s.shininess)
     };
+    if s.transmission == Color::ZERO {
+        return side(n);
+    }
     side(n) + s.transmission * side(-n)
 }
 
