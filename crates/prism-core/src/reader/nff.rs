@@ -15,7 +15,6 @@ use crate::scene::{
 use glam::{DVec3, Vec3};
 
 pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Diagnostic> {
-    let _ = role; // the loader drops an include's camera and lights itself
     let text = ctx.text(file);
     let mut reader = NffReader {
         lex: Lexer::new(&text, file, nff_comments()),
@@ -27,7 +26,8 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         run: Vec::new(),
         seen_viewpoint: false,
         seen_object: false,
-        warned_object_before_viewpoint: false,
+        // An included file's viewpoint is ignored, so it need not have one.
+        warned_object_before_viewpoint: role == Role::Include,
         warned_light_after_object: false,
         degenerate: None,
     };
@@ -715,5 +715,16 @@ mod tests {
         assert!(err("v\nfrom 0 0 0\nat 0 0 1\nup 0 1 0\n").contains("no `angle`"));
         // A huge count fails at the end of the data without allocating it.
         assert!(err("p 4000000000\n0 0 0\n").starts_with("unexpected end of file"));
+    }
+
+    #[test]
+    fn every_truncation_is_handled_without_panic() {
+        let text = format!(
+            "b 0 0 0\n{VIEW}l 1 2 3 1 1 1\nf 1 1 1 1 0 1 0 1\nc 0 0 0 1 0 1 0 1\ns 0 0 0 1\n\
+             p 3\n0 0 0\n1 0 0\n0 1 0\npp 4\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n"
+        );
+        for len in 0..text.len() {
+            let _ = load(&text[..len]);
+        }
     }
 }

@@ -592,4 +592,14 @@ mod tests {
         assert_eq!(l.sources.line_col(l.diagnostics[0].span.unwrap()).0, 6);
         assert_eq!(triangles(l.result.as_ref().unwrap()).len(), 1);
     }
+
+    #[test]
+    fn every_truncation_is_handled_without_panic() {
+        let text = "mtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\ng a\nusemtl x\nf 1/1/1 2/1/1 3/1/1\nf -3 -2 -1\n";
+        let dir = folder("trunc", &[]);
+        for len in 0..text.len() {
+            let path = dir.join("t.obj");
+            let _ = crate::reader::load_source(&path, text[..len].into(), &Default::default());
+        }
+    }
 }

@@ -714,4 +714,19 @@ mod tests {
         );
         assert!(l.result.unwrap().meshes.is_empty());
     }
+
+    #[test]
+    fn every_truncation_and_byte_flip_is_handled_without_panic() {
+        for format in ["ascii", "binary_little_endian", "binary_big_endian"] {
+            let full = test_file(format);
+            for len in 0..full.len() {
+                let _ = load(full[..len].to_vec());
+            }
+            for at in 0..full.len() {
+                let mut bad = full.clone();
+                bad[at] ^= 0xa5;
+                let _ = load(bad);
+            }
+        }
+    }
 }
