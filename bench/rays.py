@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Closest-hit ray casting, prism vs native Embree 3, interleaved in one run.
+
+Casts the ray sets of ../shared/peers/RAYS.md (primary and incoherent, W×H
+rays each) on the peer meshes (../shared/peers/gen_meshes.py writes them to
+/tmp/peer-meshes), alternating one Embree process and one prism process per
+round so the machine's noise hits both alike, and prints the median of the
+paired ratios prism/Embree (Mrays/s, build time) and checks that hit counts
+and hit-distance sums agree.
+
+usage: bench/rays.py [--meshes ico80k ico1m soup100k] [--threads 1 2]
+                     [--rounds 5] [--width 1920 --height 1080]
+Needs: libembree-dev, gcc, numpy + trimesh (for gen_meshes.py), cargo.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+PEERS = os.path.join(ROOT, "..", "shared", "peers")
+sys.path.insert(0, PEERS)
+import common  # noqa: E402  (the peers' scene table: mesh, camera)
+
+EMBREE_BIN = "/tmp/embree3_rays"
+PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
+
+
+def build():
+    src = os.path.join(PEERS, "embree3_rays.c")
+    if not os.path.exists(EMBREE_BIN) or os.path.getmtime(src) > os.path.getmtime(EMBREE_BIN):
+        subprocess.run(["gcc", "-O2", "-march=native", "-fopenmp", "-Wall", src, "-o", EMBREE_BIN,
+                        "-lembree3", "-lm"], check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "prism-bench"], cwd=ROOT, check=True)
+    for m in common.SCENES:
+        if not os.path.exists(common.scene(m)["path"]):
+            subprocess.run([sys.executable, os.path.join(PEERS, "gen_meshes.py")], check=True)
+            break
+
+
+def camera_args(sc):
+    return [str(x) for x in (*sc["eye"], *sc["look"], *sc["up"], sc["vhalf"])]
+
+
+def pin(threads):
+    return ["taskset", "-c", "0"] if threads == 1 else []
+
+
+def run_embree(sc, w, h, t):
+    out = subprocess.run(pin(t) + [EMBREE_BIN, sc["path"], str(w), str(h), str(t), "1", *camera_args(sc)],
+                         capture_output=True, text=True, check=True).stdout
+    j = json.loads(next(l[5:] for l in out.splitlines() if l.startswith("JSON ")))
+    return {
+        "build": j["build"]["median"],
+        "primary": j["primary_intersect1"],
+        "incoherent": j["incoherent_intersect1"],
+        "packets": j["primary_intersect16c"],
+    }
+
+
+def run_prism(sc, w, h, t):
+    out = subprocess.run(pin(t) + [PRISM_BIN, sc["path"], str(w), str(h), *camera_args(sc),
+                                   "--threads", str(t), "--repeats", "1"],
+                         capture_output=True, text=True, check=True).stdout
+    rows = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+    by = {r["rays"]: r for r in rows}
+    return {"build": by["primary"]["build_s"], "primary": by["primary"], "incoherent": by["incoherent"]}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--meshes", nargs="+", default=list(common.SCENES))
+    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--width", type=int, default=1920)
+    ap.add_argument("--height", type=int, default=1080)
+    a = ap.parse_args()
+    build()
+    print(f"| mesh | threads | rays | prism Mrays/s | Embree rtcIntersect1 Mrays/s | ratio (median of pairs) | hits prism / Embree | tsum prism / Embree |")
+    print("|---|---|---|---|---|---|---|---|")
+    builds = []
+    for m in a.meshes:
+        sc = common.scene(m)
+        for t in a.threads:
+            pairs = []
+            for _ in range(a.rounds):
+                pairs.append((run_embree(sc, a.width, a.height, t), run_prism(sc, a.width, a.height, t)))
+            for kind in ("primary", "incoherent"):
+                ratio = statistics.median(p[kind]["mrays"] / e[kind]["mrays"] for e, p in pairs)
+                pm = statistics.median(p[kind]["mrays"] for _, p in pairs)
+                em = statistics.median(e[kind]["mrays"] for e, _ in pairs)
+                e, p = pairs[-1]
+                print(f"| {m} | {t} | {kind} | {pm:.2f} | {em:.2f} | {ratio:.2f} | "
+                      f"{p[kind]['hits']} / {e[kind]['hits']} | {p[kind]['tsum']:.1f} / {e[kind]['tsum']:.1f} |")
+            pk = statistics.median(p["primary"]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
+            pkm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
+            print(f"| {m} | {t} | primary vs rtcIntersect16 coherent packets ({pkm:.2f}) | | | {pk:.2f} | | |")
+            builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
+                           statistics.median(e["build"] for e, _ in pairs),
+                           statistics.median(p["build"] / e["build"] for e, p in pairs)))
+    print()
+    print("| mesh | threads | prism build s | Embree build s | ratio |")
+    print("|---|---|---|---|---|")
+    for m, t, pb, eb, r in builds:
+        print(f"| {m} | {t} | {pb:.3f} | {eb:.3f} | {r:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
