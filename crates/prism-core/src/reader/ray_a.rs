@@ -806,7 +806,16 @@ impl<'t, 'c> Reader<'t, 'c> {
         if kind == Counted::Vertex {
             // At least 23 bytes a vertex ("#vertex" and 8 one-digit numbers).
             let left = self.text.len().saturating_sub(self.lex.offset());
-            self.mesh.reserve(n.min(left / 23));
+            let room = left / 23;
+            if n > room {
+                return Err(Diagnostic::error(
+                    args.last_span(),
+                    format!(
+                        "`#vertex_num {n}` cannot be right: the rest of the file ({left} bytes) holds at most {room} vertices"
+                    ),
+                ));
+            }
+            self.mesh.reserve(n);
         }
         self.counts[kind as usize].declared = Some((n, args.whole_span()));
         Ok(())
@@ -1350,6 +1359,18 @@ impl<'t, 'c> Reader<'t, 'c> {
             Counted::RayFile,
         ] {
             self.check_complete(kind)?;
+        }
+        let vertices = self.counts[Counted::Vertex as usize];
+        if let Some((declared, at)) = vertices.declared {
+            if vertices.defined < declared {
+                self.ctx.warn(
+                    at,
+                    format!(
+                        "`#vertex_num {declared}` but the file defines {} vertices (the reference does not check this)",
+                        vertices.defined
+                    ),
+                );
+            }
         }
         if let Some(span) = self.first_unlisted_bad_triangle {
             let n = self.bad_triangles - LISTED_BAD_TRIANGLES;
@@ -2002,11 +2023,16 @@ mod tests {
             let e = r.error();
             assert_eq!(e.message, message, "for {text:?}");
         }
-        // Fewer vertices than declared is not checked, and a huge count
-        // allocates nothing.
+        // A count the rest of the file cannot hold is refused before any
+        // allocation; fewer vertices than declared is only a warning.
         let r = a2("#vertex_num 4000000000\n#vertex 0 0 0 0 0 0 0 0");
+        assert_eq!(
+            r.error().message,
+            "`#vertex_num 4000000000` cannot be right: the rest of the file (24 bytes) holds at most 1 vertices"
+        );
+        let r = a2("#vertex_num 2\n#vertex 0 0 0 0 0 0 0 0\n                                ");
         r.part();
-        assert!(r.ctx.scene.meshes[0].positions.capacity() < 10);
+        assert_eq!(r.warnings(), ["`#vertex_num 2` but the file defines 1 vertices (the reference does not check this)"]);
     }
 
     #[test]
