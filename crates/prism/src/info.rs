@@ -3,6 +3,7 @@
 use crate::check::print_diagnostics;
 use crate::cli::InfoArgs;
 use crate::Failure;
+use prism_core::geometry::World;
 use prism_core::reader::{load, LoadOptions};
 use prism_core::scene::{FileRole, Scene, Summary};
 
@@ -16,7 +17,21 @@ pub fn run(args: &InfoArgs) -> Result<(), Failure> {
     print_diagnostics(&loaded);
     let scene = loaded.result.as_ref().map_err(|_| Failure::BadInput)?;
     print!("{}", describe(scene));
-    Ok(())
+    match World::build(scene, 0.0) {
+        Ok(world) => {
+            let b = world.bounds();
+            println!(
+                "bounds:     ({}) .. ({})",
+                v3(b.min.as_dvec3()),
+                v3(b.max.as_dvec3())
+            );
+            Ok(())
+        }
+        Err(e) => {
+            eprint!("{}", loaded.sources.render(&e));
+            Err(Failure::BadInput)
+        }
+    }
 }
 
 fn describe(scene: &Scene) -> String {

@@ -1,0 +1,202 @@
+//! The `prism` command as a user runs it: exit codes, diagnostics on
+//! standard error, output files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn prism(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_prism"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run prism")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("prism-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const SPHERE: &str = "#camera 0 0 5 0 0 -1 0 1 0 0.5\n#light_num 1\n#light_dir 1 1 1 0 0 -1\n\
+#material_num 1\n#material 0 0 0 .1 .1 .1 .5 .5 .5 0 0 0 1 0 0 0 1 -1 !m!\n#shape_sphere 0 0 0 0 1\n";
+
+#[test]
+fn render_without_a_scene_writes_the_built_in_scene() {
+    let dir = temp_dir("default");
+    let o = prism(
+        &[
+            "render", "-o", "out.png", "--width", "64", "--height", "48", "-q",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = std::fs::read(dir.join("out.png")).unwrap();
+    assert_eq!(&img[1..4], b"PNG");
+}
+
+#[test]
+fn render_prints_a_closing_line_with_ray_counts() {
+    let dir = temp_dir("closing");
+    std::fs::write(dir.join("s.ray"), SPHERE).unwrap();
+    let o = prism(
+        &["render", "s.ray", "--width", "32", "--height", "24"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("768 camera"), "{e}");
+    assert!(e.contains("Mrays/s"), "{e}");
+    assert!(dir.join("s.png").exists());
+}
+
+#[test]
+fn bad_input_exits_2_with_a_located_diagnostic() {
+    let dir = temp_dir("bad");
+    std::fs::write(
+        dir.join("bad.ray"),
+        SPHERE.replace("#shape_sphere 0 0 0 0 1", "#shape_sphere 0 0 0 zero 1"),
+    )
+    .unwrap();
+    let o = prism(&["check", "bad.ray"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.starts_with("bad.ray:6:21: error: "), "{e}");
+    assert!(e.contains(" 6 | #shape_sphere 0 0 0 zero 1\n"), "{e}");
+    assert!(e.contains("|                     ^^^^\n"), "{e}");
+    let o = prism(&["render", "bad.ray", "-o", "bad.png"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        !dir.join("bad.png").exists(),
+        "no output file for a refused scene"
+    );
+}
+
+#[test]
+fn strict_turns_warnings_into_errors() {
+    let dir = temp_dir("strict");
+    // A vertex count larger than the vertices given is only a warning.
+    let text = format!("{SPHERE}");
+    let text = text.replace(
+        "#shape_sphere",
+        "#vertex_num 2\n#vertex 0 0 0 0 0 0 0 0\n#shape_sphere",
+    );
+    std::fs::write(dir.join("w.ray"), text).unwrap();
+    let o = prism(&["check", "w.ray"], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: `#vertex_num 2`"));
+    let o = prism(&["check", "--strict", "w.ray"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("error: `#vertex_num 2`"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn garbage_and_absurd_counts_are_refused() {
+    let dir = temp_dir("garbage");
+    // 10 MB of pseudo-random bytes.
+    let mut x: u64 = 0x9E3779B97F4A7C15;
+    let bytes: Vec<u8> = (0..10 << 20)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    std::fs::write(dir.join("garbage.ray"), bytes).unwrap();
+    let o = prism(&["check", "garbage.ray"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // A count of four billion vertices in a tiny file: refused at the count,
+    // before anything is allocated for it.
+    std::fs::write(
+        dir.join("count.ray"),
+        "#vertex_num 4000000000\n#vertex 0 0 0 0 0 0 0 0\n",
+    )
+    .unwrap();
+    let o = prism(&["check", "count.ray"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("count.ray:1:13: error: `#vertex_num 4000000000` cannot be right"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn info_describes_the_scene() {
+    let dir = temp_dir("info");
+    std::fs::write(dir.join("s.ray"), SPHERE).unwrap();
+    let o = prism(&["info", "s.ray"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains(".ray dialect a2"), "{out}");
+    assert!(out.contains("lights:     1 (1 directional)"), "{out}");
+    assert!(out.contains("shapes:     1 (1 sphere)"), "{out}");
+    assert!(out.contains("memory:"), "{out}");
+}
+
+#[test]
+fn sbt_files_are_refused_by_name() {
+    let dir = temp_dir("sbt");
+    std::fs::write(
+        dir.join("s.ray"),
+        "SBT-raytracer 1.0\ncamera { position = (0,0,0); }\n",
+    )
+    .unwrap();
+    let o = prism(&["check", "s.ray"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("SBT ray tracer scene"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn unwritable_output_exits_1_and_leaves_nothing() {
+    let dir = temp_dir("unwritable");
+    let o = prism(
+        &[
+            "render",
+            "-o",
+            "missing/dir/out.png",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-q",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(!dir.join("missing").exists());
+}
+
+#[test]
+fn bad_options_exit_2() {
+    let dir = temp_dir("options");
+    let o = prism(&["render", "--camera", "1,2,3", "-o", "x.png"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--camera expects 10 numbers"),
+        "{}",
+        stderr(&o)
+    );
+    let o = prism(
+        &[
+            "render", "--width", "100000", "--height", "100000", "-o", "x.png",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("GiB"), "{}", stderr(&o));
+}
