@@ -71,7 +71,7 @@ impl Torus {
         let du = d / len;
         let reach = self.ring + self.tube;
         let along = o.dot(du);
-        let o = o + along * du;
+        let o = o - along * du;
         let gap = reach * reach - o.length_squared();
         if gap <= 0.0 {
             return;
@@ -148,29 +148,57 @@ fn quartic_roots(
     let n2 = quadratic_roots_in(&d2, lo, hi, &mut s2[1..3]);
     s2[n2 + 1] = hi;
     // Split points for the quartic: roots of the first derivative.
-    let mut s1 = [lo; 5];
+    let mut s1 = [lo; 6];
     let mut n1 = 1;
     let df1 = |x: f64| horner(&d1, x);
     let dd1 = |x: f64| horner(&d2, x);
+    // (A zero of the first derivative exactly at a split point is itself a
+    // split point.)
     for w in s2[..n2 + 2].windows(2) {
-        if let Some(x) = bracketed_root(&df1, &dd1, w[0], w[1], df1(w[0]), df1(w[1])) {
-            s1[n1] = x;
+        let (fa, fb) = (df1(w[0]), df1(w[1]));
+        if fb == 0.0 && w[1] < hi {
+            s1[n1] = w[1];
+            n1 += 1;
+        } else if fa != 0.0 && fb != 0.0 && (fa < 0.0) != (fb < 0.0) {
+            s1[n1] = bracketed_root(&df1, &dd1, w[0], w[1], fa);
             n1 += 1;
         }
     }
     s1[n1] = hi;
+    let splits = &s1[..n1 + 1];
+    let mut values = [0.0; 6];
+    for (v, &x) in values.iter_mut().zip(splits) {
+        *v = f(x);
+    }
+    let values = &values[..splits.len()];
     let df = |x: f64| horner(&d1, x);
     let mut n = 0;
-    let mut f_left = f(lo);
-    for w in s1[..n1 + 1].windows(2) {
-        let f_right = f(w[1]);
-        if let Some(x) = bracketed_root(f, &df, w[0], w[1], f_left, f_right) {
-            if n < out.len() {
-                out[n] = x;
-                n += 1;
-            }
+    let mut push = |x: f64| {
+        if n < out.len() {
+            out[n] = x;
+            n += 1;
         }
-        f_left = f_right;
+    };
+    for i in 0..splits.len() - 1 {
+        let (fa, fb) = (values[i], values[i + 1]);
+        if fa != 0.0 && fb != 0.0 && (fa < 0.0) != (fb < 0.0) {
+            push(bracketed_root(f, &df, splits[i], splits[i + 1], fa));
+        }
+    }
+    // A zero exactly at a split point (a critical point of the quartic) is
+    // a crossing when the sign changes across it, and a tangent touch (two
+    // coincident crossings, like a grazed sphere) when it does not.
+    for i in 1..splits.len() - 1 {
+        if values[i] != 0.0 {
+            continue;
+        }
+        let before = values[..i].iter().rev().find(|v| **v != 0.0);
+        let after = values[i + 1..].iter().find(|v| **v != 0.0);
+        let crosses = matches!((before, after), (Some(a), Some(b)) if (*a < 0.0) != (*b < 0.0));
+        push(splits[i]);
+        if !crosses {
+            push(splits[i]);
+        }
     }
     n
 }
@@ -206,49 +234,39 @@ fn quadratic_roots_in(c: &[f64; 3], lo: f64, hi: f64, out: &mut [f64]) -> usize 
     n
 }
 
-/// The root of `f` in `[a, b]` when `fa` and `fb` differ in sign: Newton
-/// steps, replaced by bisection whenever they leave the shrinking bracket.
+/// The root of `f` in `[a, b]`, given `f(a)` (nonzero, of the opposite
+/// sign to `f(b)`): Newton steps, replaced by bisection whenever they leave
+/// the shrinking bracket.
 fn bracketed_root(
     f: &impl Fn(f64) -> f64,
     df: &impl Fn(f64) -> f64,
     a: f64,
     b: f64,
     fa: f64,
-    fb: f64,
-) -> Option<f64> {
-    if fa == 0.0 {
-        return None; // counted as the right end of the previous piece
-    }
-    if fb == 0.0 {
-        return Some(b);
-    }
-    if (fa < 0.0) == (fb < 0.0) {
-        return None;
-    }
+) -> f64 {
     let (mut lo, mut hi) = (a, b);
     let tol = 4.0 * f64::EPSILON * a.abs().max(b.abs()).max(1.0);
     let mut x = 0.5 * (lo + hi);
     for _ in 0..100 {
         let fx = f(x);
         if fx == 0.0 {
-            return Some(x);
+            return x;
         }
         if (fx < 0.0) == (fa < 0.0) {
             lo = x;
         } else {
             hi = x;
         }
-        let step = fx / df(x);
-        let mut next = x - step;
+        let mut next = x - fx / df(x);
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
         }
         if (next - x).abs() <= tol || hi - lo <= tol {
-            return Some(next);
+            return next;
         }
         x = next;
     }
-    Some(x)
+    x
 }
 
 #[cfg(test)]

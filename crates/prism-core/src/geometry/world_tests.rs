@@ -594,3 +594,250 @@ fn bvh_transmittance_equals_brute_force_on_random_scenes() {
         assert!(partial > 50, "too few translucent crossings: {partial}");
     }
 }
+
+/// Positions of an icosphere (convex polyhedron) of `radius` about `c`,
+/// three per triangle, counter-clockwise seen from outside.
+pub fn icosphere(c: DVec3, radius: f64, subdivisions: u32) -> Vec<[f32; 3]> {
+    let p = (1.0 + 5f64.sqrt()) / 2.0;
+    let v = [
+        [-1.0, p, 0.0],
+        [1.0, p, 0.0],
+        [-1.0, -p, 0.0],
+        [1.0, -p, 0.0],
+        [0.0, -1.0, p],
+        [0.0, 1.0, p],
+        [0.0, -1.0, -p],
+        [0.0, 1.0, -p],
+        [p, 0.0, -1.0],
+        [p, 0.0, 1.0],
+        [-p, 0.0, -1.0],
+        [-p, 0.0, 1.0],
+    ]
+    .map(|a| DVec3::from_array(a).normalize());
+    let faces = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut tris: Vec<[DVec3; 3]> = faces.iter().map(|f| [v[f[0]], v[f[1]], v[f[2]]]).collect();
+    for _ in 0..subdivisions {
+        tris = tris
+            .iter()
+            .flat_map(|[a, b, c]| {
+                let (ab, bc, ca) = (
+                    (*a + *b).normalize(),
+                    (*b + *c).normalize(),
+                    (*c + *a).normalize(),
+                );
+                [[*a, ab, ca], [ab, *b, bc], [ca, bc, *c], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    tris.iter()
+        .flat_map(|t| t.map(|p| (c + radius * p).as_vec3().to_array()))
+        .collect()
+}
+
+fn torus_scene(scale: f64, material: u32) -> Scene {
+    scene_with(vec![Node::Shape {
+        shape: Shape::Torus {
+            center: DVec3::ZERO,
+            axis: DVec3::Y,
+            ring_radius: 3.0 * scale,
+            tube_radius: scale,
+        },
+        material,
+    }])
+}
+
+/// Distance of `p` from the surface of the torus about `y` (ring 3s, tube s).
+fn torus_distance(p: Vec3, scale: f64) -> f64 {
+    let p = p.as_dvec3() / scale;
+    let ring = (p.x * p.x + p.z * p.z).sqrt() - 3.0;
+    ((ring * ring + p.y * p.y).sqrt() - 1.0).abs() * scale
+}
+
+/// Number of surface crossings along a whole ray, from repeated closest
+/// hits (each spawned past the previous one).
+fn hits_along(w: &World, mut r: Ray, max: usize) -> Vec<Vec3> {
+    let mut points = Vec::new();
+    while let Some(h) = w.intersect(&r, f32::INFINITY) {
+        points.push(h.p);
+        if points.len() > max {
+            break;
+        }
+        r = Ray::new(h.spawn_origin(r.dir), r.dir);
+    }
+    points
+}
+
+#[test]
+fn torus_grazing_fans_hit_the_surface_without_speckles() {
+    for (scale, eye) in [(1.0, 50.0), (1e4, 2.7e5), (1e-3, 0.05)] {
+        let w = World::build(&torus_scene(scale, 1), 0.0).unwrap();
+        let s = scale as f32;
+        // Fan across the outer silhouette x = 4s (and the top of the tube,
+        // y = s over x = 3s), tangent to the surface there.
+        for i in 0..=2000 {
+            let off = (i as f32 - 1000.0) * 1e-5;
+            for (x, y) in [(4.0 + off, 0.0), (3.0, 1.0 + off)] {
+                let r = Ray::new(Vec3::new(x * s, y * s, -(eye as f32)), Vec3::Z);
+                let pts = hits_along(&w, r, 8);
+                for p in &pts {
+                    assert!(
+                        torus_distance(*p, scale) < 2e-5 * scale,
+                        "{p} off the torus"
+                    );
+                }
+                // Crossings counted by one shadow query (Kt = 0.5 in red):
+                // always even; a tangent touch counts twice.
+                let shadow = w.transmittance(&r, f32::INFINITY, 0.0);
+                let crossings = (shadow.x.log2().abs()).round() as usize;
+                assert!(crossings % 2 == 0, "odd crossings at {x},{y} scale {scale}");
+                if off < -2e-5 {
+                    assert_eq!(
+                        (pts.len(), crossings),
+                        (2, 2),
+                        "speckle at {x},{y} scale {scale}"
+                    );
+                }
+                if off > 2e-5 {
+                    assert_eq!((pts.len(), crossings), (0, 0), "hit outside at {x},{y}");
+                }
+            }
+        }
+        // Random rays nearly tangent to random surface points.
+        let mut rng = Rng::new(99);
+        for _ in 0..3000 {
+            let (a, b) = (rng.range(0.0, 6.283), rng.range(0.0, 6.283));
+            let radial = DVec3::new(a.cos(), 0.0, a.sin());
+            let n = radial * b.cos() + DVec3::Y * b.sin();
+            let p = (radial * 3.0 + n) * scale;
+            let tangent = n.cross(rng.unit()).normalize();
+            let dir = (tangent + n * rng.range(-1e-4, 1e-4)).normalize();
+            let o = p - dir * eye;
+            let r = Ray::new(o.as_vec3(), dir.as_vec3());
+            let pts = hits_along(&w, r, 8);
+            let crossings =
+                (w.transmittance(&r, f32::INFINITY, 0.0).x.log2().abs()).round() as usize;
+            // (Hits found by marching may differ from one query's count by
+            // a tangent pair: each spawned origin is a slightly different
+            // f32 line, and these rays are tangent to ~1e-7.)
+            assert!(
+                crossings % 2 == 0 && crossings <= 4,
+                "{crossings} crossings"
+            );
+            for q in &pts {
+                assert!(
+                    torus_distance(*q, scale) < 2e-5 * scale,
+                    "{q} off the torus"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn hit_points_lie_on_their_rays_for_every_shape_kind() {
+    let w = World::build(&random_scene(11, 15), 0.0).unwrap();
+    let mut rng = Rng::new(5);
+    for _ in 0..5000 {
+        let r = random_ray(&mut rng);
+        if let Some(h) = w.intersect(&r, f32::INFINITY) {
+            let along = r.at(h.t);
+            assert!(
+                (h.p - along).length() < 1e-4 * (1.0 + h.t),
+                "{:?} vs {along}",
+                h.p
+            );
+            assert!((h.ng.length() - 1.0).abs() < 1e-5 && (h.ns.length() - 1.0).abs() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn spawned_rays_never_rehit_their_own_surface_at_any_scale() {
+    // (scene scale, eye distance): 2.7e5 is the course dog.ray camera.
+    let cases = [
+        (1e-3, 1e-2),
+        (1.0, 10.0),
+        (1e4, 1e5),
+        (2.7e5, 2.7e6),
+        (1.0, 2.7e5),
+    ];
+    for (s, eye) in cases {
+        let mut scene = scene_with(vec![]);
+        let ico = triangles(
+            &mut scene,
+            &icosphere(DVec3::new(-2.0 * s, 0.3 * s, 0.0), s, 3),
+            0,
+        );
+        scene.root = Node::group(vec![sphere(DVec3::new(2.0 * s, 0.5 * s, -s), s, 0), ico]);
+        let w = World::build(&scene, 0.0).unwrap();
+        let own = |object: u32| {
+            if object == 0 {
+                0..1
+            } else {
+                1..w.object_count()
+            }
+        };
+        let mut rng = Rng::new(s.to_bits());
+        let (mut tested, mut bad) = (0, Vec::new());
+        for _ in 0..4000 {
+            let target = rng.vec(-3.0 * s, 3.0 * s);
+            let o = DVec3::new(0.0, 0.0, eye) + rng.vec(-0.1, 0.1) * eye;
+            let r = Ray::new(o.as_vec3(), (target - o).normalize().as_vec3());
+            let Some(h) = w.intersect(&r, f32::INFINITY) else {
+                continue;
+            };
+            tested += 1;
+            let facing = if r.dir.dot(h.ng) < 0.0 { h.ng } else { -h.ng };
+            let reflected = r.dir - 2.0 * r.dir.dot(facing) * facing;
+            let mut outward = rng.unit().as_vec3();
+            if outward.dot(facing) < 0.0 {
+                outward = -outward;
+            }
+            for dir in [reflected, outward] {
+                let spawned = Ray::new(h.spawn_origin(dir), dir);
+                if let Some(again) = w.intersect(&spawned, f32::INFINITY) {
+                    if own(h.object).contains(&again.object) {
+                        bad.push((h.p, dir, again.t));
+                    }
+                }
+            }
+            // Into the solid: the next hit is the far side, a chord away.
+            let inward = (-facing + 0.5 * rng.unit().as_vec3()).normalize();
+            if inward.dot(facing) < -0.5 {
+                let spawned = Ray::new(h.spawn_origin(inward), inward);
+                match w.intersect(&spawned, f32::INFINITY) {
+                    Some(far) if far.t > 0.3 * s as f32 => {}
+                    other => bad.push((h.p, inward, other.map_or(-1.0, |x| x.t))),
+                }
+            }
+        }
+        assert!(tested > 500, "scale {s}: only {tested} hits");
+        assert!(
+            bad.is_empty(),
+            "scale {s}, eye {eye}: {} self-hits, first {:?}",
+            bad.len(),
+            bad[0]
+        );
+    }
+}
