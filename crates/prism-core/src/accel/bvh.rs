@@ -360,8 +360,9 @@ fn sah_split(items: &[Item], bounds: &Aabb, centroids: &Aabb) -> Option<Decision
                 continue;
             }
             let cost = area(&left) * left_n as f32 + right_area[i] * right_n[i] as f32;
-            if best.map_or(true, |(c, _, _)| cost < c) {
-                best = Some((cost, axis, i));
+            match best {
+                Some((c, _, _)) if c <= cost => {}
+                _ => best = Some((cost, axis, i)),
             }
         }
     }

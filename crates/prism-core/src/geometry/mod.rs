@@ -15,7 +15,7 @@ mod torus;
 mod triangle;
 mod world;
 #[cfg(test)]
-mod world_tests;
+pub(crate) mod world_tests;
 
 pub use aabb::Aabb;
 pub use ray::Ray;

@@ -248,3 +248,130 @@ impl Solid {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::world_tests::Rng;
+
+    /// Distance-like residual of a canonical point from the canonical shape.
+    fn residual(kind: &SolidKind, p: DVec3) -> f64 {
+        match kind {
+            SolidKind::Sphere => (p.length() - 1.0).abs(),
+            SolidKind::Box => (p.abs().max_element() - 1.0).abs(),
+            SolidKind::Cone(f) => {
+                let r = (p.x * p.x + p.y * p.y).sqrt();
+                let side =
+                    (r - (f.r0 + (f.r1 - f.r0) * p.z)).abs() + (p.z.clamp(0.0, 1.0) - p.z).abs();
+                let cap = |z: f64, rad: f64| (p.z - z).abs() + (r - r.min(rad));
+                side.min(cap(0.0, f.r0)).min(cap(1.0, f.r1))
+            }
+            SolidKind::Torus(t) => {
+                let ring = (p.x * p.x + p.y * p.y).sqrt() - t.ring;
+                ((ring * ring + p.z * p.z).sqrt() - t.tube).abs()
+            }
+        }
+    }
+
+    fn random_solid(rng: &mut Rng, kind: usize) -> Solid {
+        let shape = match kind {
+            0 => Shape::Sphere {
+                center: rng.vec(-1.0, 1.0),
+                radius: rng.range(0.2, 2.0),
+            },
+            1 => Shape::Box {
+                center: rng.vec(-1.0, 1.0),
+                size: rng.vec(0.1, 3.0),
+            },
+            2 | 3 => Shape::Cone {
+                base: rng.vec(-1.0, 1.0),
+                base_radius: rng.range(0.0, 1.0),
+                apex: rng.vec(-1.0, 1.0),
+                apex_radius: rng.range(0.05, 1.0),
+                capped: kind == 2,
+            },
+            _ => Shape::Torus {
+                center: rng.vec(-1.0, 1.0),
+                axis: rng.unit(),
+                ring_radius: rng.range(0.5, 2.0),
+                tube_radius: rng.range(0.05, 0.6),
+            },
+        };
+        let m = DMat4::from_translation(rng.vec(-5.0, 5.0))
+            * DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0))
+            * DMat4::from_scale(rng.vec(0.3, 3.0));
+        Solid::from_shape(&shape, m, 0).expect("non-degenerate")
+    }
+
+    #[test]
+    fn every_crossing_lies_on_the_surface_under_random_transforms() {
+        let mut rng = Rng::new(2024);
+        for kind in 0..5 {
+            let mut found = 0;
+            for _ in 0..400 {
+                let solid = random_solid(&mut rng, kind);
+                let b = solid.bounds();
+                let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
+                let o = target + rng.unit() * 30.0;
+                let d = (target - o).normalize();
+                let crossings = solid.crossings(o, d);
+                let c = crossings.as_slice();
+                assert!(
+                    !solid.is_closed() || c.len() % 2 == 0,
+                    "odd crossings of a closed shape"
+                );
+                assert!(c.windows(2).all(|w| w[0].t <= w[1].t));
+                for x in c {
+                    let on_line = o + x.t * d;
+                    let local = solid.to_object.transform_point3(on_line);
+                    assert!(residual(&solid.kind, local) < 1e-9, "kind {kind}: {local}");
+                    let w = solid.surface(o, d, *x);
+                    assert!((w.p.as_dvec3() - on_line).length() < 1e-5, "kind {kind}");
+                    assert!((w.ng.length() - 1.0).abs() < 1e-6);
+                    found += 1;
+                }
+            }
+            assert!(found > 100, "kind {kind}: only {found} crossings");
+        }
+    }
+
+    #[test]
+    fn closed_shapes_have_outward_normals() {
+        let mut rng = Rng::new(7);
+        for kind in [0, 1, 2, 4] {
+            for _ in 0..200 {
+                let solid = random_solid(&mut rng, kind);
+                let b = solid.bounds();
+                let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
+                let o = target + rng.unit() * 30.0;
+                let d = (target - o).normalize();
+                let crossings = solid.crossings(o, d);
+                for (i, x) in crossings.as_slice().iter().enumerate() {
+                    let ng = solid.surface(o, d, *x).ng.as_dvec3();
+                    // Entries face the ray, exits face away from it.
+                    let entering = i % 2 == 0;
+                    let facing = ng.dot(d);
+                    assert!(
+                        facing.abs() < 1e-9 || (facing < 0.0) == entering,
+                        "kind {kind}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn degenerate_shapes_are_left_out() {
+        let flat = DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0));
+        let s = Shape::Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        };
+        assert!(Solid::from_shape(&s, flat, 0).is_none());
+        let zero = Shape::Sphere {
+            center: DVec3::ZERO,
+            radius: 0.0,
+        };
+        assert!(Solid::from_shape(&zero, DMat4::IDENTITY, 0).is_none());
+    }
+}

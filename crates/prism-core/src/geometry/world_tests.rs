@@ -710,7 +710,10 @@ fn torus_grazing_fans_hit_the_surface_without_speckles() {
                 // always even; a tangent touch counts twice.
                 let shadow = w.transmittance(&r, f32::INFINITY, 0.0);
                 let crossings = (shadow.x.log2().abs()).round() as usize;
-                assert!(crossings % 2 == 0, "odd crossings at {x},{y} scale {scale}");
+                assert!(
+                    crossings.is_multiple_of(2),
+                    "odd crossings at {x},{y} scale {scale}"
+                );
                 if off < -2e-5 {
                     assert_eq!(
                         (pts.len(), crossings),
@@ -726,7 +729,10 @@ fn torus_grazing_fans_hit_the_surface_without_speckles() {
         // Random rays nearly tangent to random surface points.
         let mut rng = Rng::new(99);
         for _ in 0..3000 {
-            let (a, b) = (rng.range(0.0, 6.283), rng.range(0.0, 6.283));
+            let (a, b) = (
+                rng.range(0.0, std::f64::consts::TAU),
+                rng.range(0.0, std::f64::consts::TAU),
+            );
             let radial = DVec3::new(a.cos(), 0.0, a.sin());
             let n = radial * b.cos() + DVec3::Y * b.sin();
             let p = (radial * 3.0 + n) * scale;
@@ -741,7 +747,7 @@ fn torus_grazing_fans_hit_the_surface_without_speckles() {
             // a tangent pair: each spawned origin is a slightly different
             // f32 line, and these rays are tangent to ~1e-7.)
             assert!(
-                crossings % 2 == 0 && crossings <= 4,
+                crossings.is_multiple_of(2) && crossings <= 4,
                 "{crossings} crossings"
             );
             for q in &pts {
