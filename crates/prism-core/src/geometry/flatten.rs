@@ -100,6 +100,15 @@ pub fn flatten(scene: &Scene, time: f64) -> Result<Flat, Diagnostic> {
     while let Some(task) = stack.pop() {
         f.visit(task, &mut stack)?;
     }
+    // Meshes without normals or uvs placed after ones with them: their
+    // vertices get zero normals ("use ng") and zero uvs.
+    let set = &mut f.out.tris;
+    if !set.normals.is_empty() {
+        set.normals.resize(set.positions.len(), Vec3::ZERO);
+    }
+    if !set.uvs.is_empty() {
+        set.uvs.resize(set.positions.len(), Vec2::ZERO);
+    }
     Ok(f.out)
 }
 

@@ -116,6 +116,47 @@ fn triangle_normal_follows_the_winding_and_objects_count_in_file_order() {
 }
 
 #[test]
+fn meshes_with_and_without_normals_mix_and_normals_follow_transforms() {
+    let mut s = scene_with(vec![]);
+    let smooth = s.add_mesh(Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        normals: vec![Vec3::Z, Vec3::new(1.0, 0.0, 1.0), Vec3::Z],
+        uvs: vec![],
+    });
+    let tri = |mesh| Node::Triangles {
+        mesh,
+        tris: vec![Tri {
+            v: [0, 1, 2],
+            material: 0,
+        }],
+    };
+    let flat = triangles(
+        &mut s,
+        &[[0.0, 0.0, -5.0], [1.0, 0.0, -5.0], [0.0, 1.0, -5.0]],
+        0,
+    );
+    // Scale x by 2: normals go through the inverse transpose.
+    let m = DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0));
+    s.root = Node::group(vec![group(m, vec![tri(smooth)]), flat]);
+    let w = World::build(&s, 0.0).unwrap();
+    // World (1, ¼) is object (½, ¼): weights ¼, ½, ¼ give the object normal
+    // (½, 0, 1), which the inverse transpose takes to ∝ (¼, 0, 1).
+    let h = w
+        .intersect(&ray([1.0, 0.25, 1.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        close(h.ns, Vec3::new(0.25, 0.0, 1.0).normalize(), 1e-6),
+        "{:?}",
+        h.ns
+    );
+    // The mesh without normals, placed later, shades with its face normal.
+    let h = w
+        .intersect(&ray([0.1, 0.1, -4.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.ns, h.object), (Vec3::Z, 1));
+}
+
+#[test]
 fn exact_ties_go_to_the_earlier_object() {
     let mut s = scene_with(vec![]);
     let verts = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
@@ -846,4 +887,49 @@ fn spawned_rays_never_rehit_their_own_surface_at_any_scale() {
             bad[0]
         );
     }
+}
+
+/// Throughput of closest-hit queries on ~100k triangles (an icosphere of
+/// 81920 plus 20480 random ones). Run by hand:
+/// `cargo test --release -p prism-core --lib closest_hit_throughput -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn closest_hit_throughput() {
+    let mut s = scene_with(vec![]);
+    let mut verts = icosphere(DVec3::ZERO, 1.0, 6);
+    let mut rng = Rng::new(3);
+    for _ in 0..20480 {
+        let c = rng.vec(-3.0, 3.0);
+        for _ in 0..3 {
+            verts.push((c + rng.vec(-0.05, 0.05)).as_vec3().to_array());
+        }
+    }
+    let mesh = triangles(&mut s, &verts, 0);
+    s.root = mesh;
+    let start = std::time::Instant::now();
+    let w = World::build(&s, 0.0).unwrap();
+    let build = start.elapsed();
+    let rays: Vec<Ray> = (0..1_000_000)
+        .map(|_| {
+            let o = rng.vec(-1.0, 1.0) + DVec3::new(0.0, 0.0, 8.0);
+            let t = rng.vec(-3.0, 3.0);
+            Ray::new(o.as_vec3(), (t - o).normalize().as_vec3())
+        })
+        .collect();
+    let start = std::time::Instant::now();
+    let hits = rays
+        .iter()
+        .filter(|r| w.intersect(r, f32::INFINITY).is_some())
+        .count();
+    let secs = start.elapsed().as_secs_f64();
+    eprintln!(
+        "{} triangles, {} BVH nodes, build {:.1} ms; {} rays ({} hits) in {:.3} s: {:.2} Mrays/s single-threaded",
+        w.triangle_count(),
+        w.bvh_node_count(),
+        build.as_secs_f64() * 1e3,
+        rays.len(),
+        hits,
+        secs,
+        rays.len() as f64 / secs / 1e6
+    );
 }
