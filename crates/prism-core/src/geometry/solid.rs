@@ -317,7 +317,7 @@ mod tests {
                 let crossings = solid.crossings(o, d);
                 let c = crossings.as_slice();
                 assert!(
-                    !solid.is_closed() || c.len() % 2 == 0,
+                    !solid.is_closed() || c.len().is_multiple_of(2),
                     "odd crossings of a closed shape"
                 );
                 assert!(c.windows(2).all(|w| w[0].t <= w[1].t));
