@@ -267,32 +267,26 @@ fn build_range(items: &mut [Item], start: usize, depth: usize) -> Built {
     } else {
         None
     };
-    let mid = match split {
-        Some(Decision::Leaf) => {
-            return Built::Leaf {
-                bounds,
-                start,
-                count,
-            }
-        }
+    let widest = centroids.extent().max_position();
+    let leaf = Built::Leaf {
+        bounds,
+        start,
+        count,
+    };
+    let (mid, axis) = match split {
+        Some(Decision::Leaf) => return leaf,
         Some(Decision::Split(axis, bin)) => {
             let mid = partition(items, |it| bin_of(&centroids, axis, it.centroid) < bin);
             if mid == 0 || mid == count {
-                median_split(items, &centroids)
+                (median_split(items, widest), widest)
             } else {
-                mid
+                (mid, axis)
             }
         }
-        None if count <= MAX_LEAF => {
-            return Built::Leaf {
-                bounds,
-                start,
-                count,
-            }
-        }
-        None => median_split(items, &centroids),
+        None if count <= MAX_LEAF => return leaf,
+        None => (median_split(items, widest), widest),
     };
-    let axis = centroids.extent().max_position() as u8;
+    let axis = axis as u8;
     let (left, right) = items.split_at_mut(mid);
     let (a, b) = if count >= PARALLEL_THRESHOLD {
         rayon::join(
@@ -397,10 +391,9 @@ fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
     mid
 }
 
-/// Splits at the median centroid along the widest centroid axis (by index
-/// when all centroids coincide).
-fn median_split(items: &mut [Item], centroids: &Aabb) -> usize {
-    let axis = centroids.extent().max_position();
+/// Splits at the median centroid along `axis` (by index when all
+/// centroids coincide).
+fn median_split(items: &mut [Item], axis: usize) -> usize {
     let mid = items.len() / 2;
     items.select_nth_unstable_by(mid, |a, b| {
         a.centroid[axis]
