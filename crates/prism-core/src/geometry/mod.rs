@@ -1,5 +1,16 @@
 //! Rays, bounding boxes, the shapes' intersection routines, and the
 //! flattened world the renderer queries (SPEC section 2).
+//!
+//! * `flatten`: the node tree to world-space primitives (explicit stack,
+//!   instances with cycle and depth checks, key frames at the render time).
+//! * `triangle`: compact f32 triangles, Möller–Trumbore.
+//! * `solid` with `sphere`, `boxes`, `cone`, `torus`: analytic shapes in f64
+//!   canonical object space behind their matrices (ellipsoids included).
+//! * `polygon`: NFF polygons (crossing number; mean-value `pp` normals).
+//! * `csg`: interval classification on closed operands; thin geometry inside
+//!   a CSG node is no operand and renders as ordinary primitives.
+//! * `error`: pbrt-v4 style error bounds and offset ray origins.
+//! * `world`: the queries, through `crate::accel::Bvh`.
 
 mod aabb;
 mod boxes;
@@ -18,5 +29,6 @@ mod world;
 pub(crate) mod world_tests;
 
 pub use aabb::Aabb;
+pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
 pub use ray::Ray;
 pub use world::{SurfaceHit, World};

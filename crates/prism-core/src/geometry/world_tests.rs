@@ -237,6 +237,39 @@ fn instance_cycles_are_errors_not_overflows() {
 }
 
 #[test]
+fn instance_chains_deeper_than_the_limit_are_errors() {
+    let mut s = scene_with(vec![Node::Instance(0)]);
+    for i in 0..70u32 {
+        s.subscenes.push(Subscene {
+            path: PathBuf::from(format!("level{i}.ray")),
+            root: Node::Instance(i + 1),
+        });
+    }
+    s.subscenes.push(Subscene {
+        path: PathBuf::from("leaf.ray"),
+        root: sphere(DVec3::ZERO, 1.0, 0),
+    });
+    let err = World::build(&s, 0.0).err().expect("too deep");
+    assert!(err.message.contains("deeper than 64"), "{}", err.message);
+    // 60 levels are fine.
+    s.subscenes[60].root = Node::Instance(70);
+    assert_eq!(World::build(&s, 0.0).unwrap().shape_count(), 1);
+}
+
+#[test]
+fn csg_nesting_beyond_the_limit_is_an_error() {
+    use crate::scene::CsgOp;
+    let mut node = sphere(DVec3::ZERO, 1.0, 0);
+    for _ in 0..40 {
+        node = csg(CsgOp::Union, vec![node, sphere(DVec3::X, 1.0, 0)]);
+    }
+    let err = World::build(&scene_with(vec![node]), 0.0)
+        .err()
+        .expect("too deep");
+    assert!(err.message.contains("CSG"), "{}", err.message);
+}
+
+#[test]
 fn two_thousand_nested_groups_flatten_without_recursion() {
     let mut node = sphere(DVec3::ZERO, 1.0, 0);
     for _ in 0..2000 {
