@@ -116,6 +116,47 @@ fn triangle_normal_follows_the_winding_and_objects_count_in_file_order() {
 }
 
 #[test]
+fn meshes_with_and_without_normals_mix_and_normals_follow_transforms() {
+    let mut s = scene_with(vec![]);
+    let smooth = s.add_mesh(Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        normals: vec![Vec3::Z, Vec3::new(1.0, 0.0, 1.0), Vec3::Z],
+        uvs: vec![],
+    });
+    let tri = |mesh| Node::Triangles {
+        mesh,
+        tris: vec![Tri {
+            v: [0, 1, 2],
+            material: 0,
+        }],
+    };
+    let flat = triangles(
+        &mut s,
+        &[[0.0, 0.0, -5.0], [1.0, 0.0, -5.0], [0.0, 1.0, -5.0]],
+        0,
+    );
+    // Scale x by 2: normals go through the inverse transpose.
+    let m = DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0));
+    s.root = Node::group(vec![group(m, vec![tri(smooth)]), flat]);
+    let w = World::build(&s, 0.0).unwrap();
+    // World (1, ¼) is object (½, ¼): weights ¼, ½, ¼ give the object normal
+    // (½, 0, 1), which the inverse transpose takes to ∝ (¼, 0, 1).
+    let h = w
+        .intersect(&ray([1.0, 0.25, 1.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert!(
+        close(h.ns, Vec3::new(0.25, 0.0, 1.0).normalize(), 1e-6),
+        "{:?}",
+        h.ns
+    );
+    // The mesh without normals, placed later, shades with its face normal.
+    let h = w
+        .intersect(&ray([0.1, 0.1, -4.0], [0.0, 0.0, -1.0]), f32::INFINITY)
+        .unwrap();
+    assert_eq!((h.ns, h.object), (Vec3::Z, 1));
+}
+
+#[test]
 fn exact_ties_go_to_the_earlier_object() {
     let mut s = scene_with(vec![]);
     let verts = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
@@ -193,6 +234,39 @@ fn instance_cycles_are_errors_not_overflows() {
     s.subscenes[1].root = sphere(DVec3::ZERO, 1.0, 0);
     s.root = Node::group(vec![Node::Instance(0), Node::Instance(0)]);
     assert_eq!(World::build(&s, 0.0).unwrap().shape_count(), 2);
+}
+
+#[test]
+fn instance_chains_deeper_than_the_limit_are_errors() {
+    let mut s = scene_with(vec![Node::Instance(0)]);
+    for i in 0..70u32 {
+        s.subscenes.push(Subscene {
+            path: PathBuf::from(format!("level{i}.ray")),
+            root: Node::Instance(i + 1),
+        });
+    }
+    s.subscenes.push(Subscene {
+        path: PathBuf::from("leaf.ray"),
+        root: sphere(DVec3::ZERO, 1.0, 0),
+    });
+    let err = World::build(&s, 0.0).err().expect("too deep");
+    assert!(err.message.contains("deeper than 64"), "{}", err.message);
+    // 60 levels are fine.
+    s.subscenes[60].root = Node::Instance(70);
+    assert_eq!(World::build(&s, 0.0).unwrap().shape_count(), 1);
+}
+
+#[test]
+fn csg_nesting_beyond_the_limit_is_an_error() {
+    use crate::scene::CsgOp;
+    let mut node = sphere(DVec3::ZERO, 1.0, 0);
+    for _ in 0..40 {
+        node = csg(CsgOp::Union, vec![node, sphere(DVec3::X, 1.0, 0)]);
+    }
+    let err = World::build(&scene_with(vec![node]), 0.0)
+        .err()
+        .expect("too deep");
+    assert!(err.message.contains("CSG"), "{}", err.message);
 }
 
 #[test]
@@ -593,4 +667,302 @@ fn bvh_transmittance_equals_brute_force_on_random_scenes() {
         }
         assert!(partial > 50, "too few translucent crossings: {partial}");
     }
+}
+
+/// Positions of an icosphere (convex polyhedron) of `radius` about `c`,
+/// three per triangle, counter-clockwise seen from outside.
+pub fn icosphere(c: DVec3, radius: f64, subdivisions: u32) -> Vec<[f32; 3]> {
+    let p = (1.0 + 5f64.sqrt()) / 2.0;
+    let v = [
+        [-1.0, p, 0.0],
+        [1.0, p, 0.0],
+        [-1.0, -p, 0.0],
+        [1.0, -p, 0.0],
+        [0.0, -1.0, p],
+        [0.0, 1.0, p],
+        [0.0, -1.0, -p],
+        [0.0, 1.0, -p],
+        [p, 0.0, -1.0],
+        [p, 0.0, 1.0],
+        [-p, 0.0, -1.0],
+        [-p, 0.0, 1.0],
+    ]
+    .map(|a| DVec3::from_array(a).normalize());
+    let faces = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut tris: Vec<[DVec3; 3]> = faces.iter().map(|f| [v[f[0]], v[f[1]], v[f[2]]]).collect();
+    for _ in 0..subdivisions {
+        tris = tris
+            .iter()
+            .flat_map(|[a, b, c]| {
+                let (ab, bc, ca) = (
+                    (*a + *b).normalize(),
+                    (*b + *c).normalize(),
+                    (*c + *a).normalize(),
+                );
+                [[*a, ab, ca], [ab, *b, bc], [ca, bc, *c], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    tris.iter()
+        .flat_map(|t| t.map(|p| (c + radius * p).as_vec3().to_array()))
+        .collect()
+}
+
+fn torus_scene(scale: f64, material: u32) -> Scene {
+    scene_with(vec![Node::Shape {
+        shape: Shape::Torus {
+            center: DVec3::ZERO,
+            axis: DVec3::Y,
+            ring_radius: 3.0 * scale,
+            tube_radius: scale,
+        },
+        material,
+    }])
+}
+
+/// Distance of `p` from the surface of the torus about `y` (ring 3s, tube s).
+fn torus_distance(p: Vec3, scale: f64) -> f64 {
+    let p = p.as_dvec3() / scale;
+    let ring = (p.x * p.x + p.z * p.z).sqrt() - 3.0;
+    ((ring * ring + p.y * p.y).sqrt() - 1.0).abs() * scale
+}
+
+/// Number of surface crossings along a whole ray, from repeated closest
+/// hits (each spawned past the previous one).
+fn hits_along(w: &World, mut r: Ray, max: usize) -> Vec<Vec3> {
+    let mut points = Vec::new();
+    while let Some(h) = w.intersect(&r, f32::INFINITY) {
+        points.push(h.p);
+        if points.len() > max {
+            break;
+        }
+        r = Ray::new(h.spawn_origin(r.dir), r.dir);
+    }
+    points
+}
+
+#[test]
+fn torus_grazing_fans_hit_the_surface_without_speckles() {
+    for (scale, eye) in [(1.0, 50.0), (1e4, 2.7e5), (1e-3, 0.05)] {
+        let w = World::build(&torus_scene(scale, 1), 0.0).unwrap();
+        let s = scale as f32;
+        // Fan across the outer silhouette x = 4s (and the top of the tube,
+        // y = s over x = 3s), tangent to the surface there.
+        for i in 0..=2000 {
+            let off = (i as f32 - 1000.0) * 1e-5;
+            for (x, y) in [(4.0 + off, 0.0), (3.0, 1.0 + off)] {
+                let r = Ray::new(Vec3::new(x * s, y * s, -(eye as f32)), Vec3::Z);
+                let pts = hits_along(&w, r, 8);
+                for p in &pts {
+                    assert!(
+                        torus_distance(*p, scale) < 2e-5 * scale,
+                        "{p} off the torus"
+                    );
+                }
+                // Crossings counted by one shadow query (Kt = 0.5 in red):
+                // always even; a tangent touch counts twice.
+                let shadow = w.transmittance(&r, f32::INFINITY, 0.0);
+                let crossings = (shadow.x.log2().abs()).round() as usize;
+                assert!(
+                    crossings.is_multiple_of(2),
+                    "odd crossings at {x},{y} scale {scale}"
+                );
+                if off < -2e-5 {
+                    assert_eq!(
+                        (pts.len(), crossings),
+                        (2, 2),
+                        "speckle at {x},{y} scale {scale}"
+                    );
+                }
+                if off > 2e-5 {
+                    assert_eq!((pts.len(), crossings), (0, 0), "hit outside at {x},{y}");
+                }
+            }
+        }
+        // Random rays nearly tangent to random surface points.
+        let mut rng = Rng::new(99);
+        for _ in 0..3000 {
+            let (a, b) = (
+                rng.range(0.0, std::f64::consts::TAU),
+                rng.range(0.0, std::f64::consts::TAU),
+            );
+            let radial = DVec3::new(a.cos(), 0.0, a.sin());
+            let n = radial * b.cos() + DVec3::Y * b.sin();
+            let p = (radial * 3.0 + n) * scale;
+            let tangent = n.cross(rng.unit()).normalize();
+            let dir = (tangent + n * rng.range(-1e-4, 1e-4)).normalize();
+            let o = p - dir * eye;
+            let r = Ray::new(o.as_vec3(), dir.as_vec3());
+            let pts = hits_along(&w, r, 8);
+            let crossings =
+                (w.transmittance(&r, f32::INFINITY, 0.0).x.log2().abs()).round() as usize;
+            // (Hits found by marching may differ from one query's count by
+            // a tangent pair: each spawned origin is a slightly different
+            // f32 line, and these rays are tangent to ~1e-7.)
+            assert!(
+                crossings.is_multiple_of(2) && crossings <= 4,
+                "{crossings} crossings"
+            );
+            for q in &pts {
+                assert!(
+                    torus_distance(*q, scale) < 2e-5 * scale,
+                    "{q} off the torus"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn hit_points_lie_on_their_rays_for_every_shape_kind() {
+    let w = World::build(&random_scene(11, 15), 0.0).unwrap();
+    let mut rng = Rng::new(5);
+    for _ in 0..5000 {
+        let r = random_ray(&mut rng);
+        if let Some(h) = w.intersect(&r, f32::INFINITY) {
+            let along = r.at(h.t);
+            assert!(
+                (h.p - along).length() < 1e-4 * (1.0 + h.t),
+                "{:?} vs {along}",
+                h.p
+            );
+            assert!((h.ng.length() - 1.0).abs() < 1e-5 && (h.ns.length() - 1.0).abs() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn spawned_rays_never_rehit_their_own_surface_at_any_scale() {
+    // (scene scale, eye distance): 2.7e5 is the course dog.ray camera.
+    let cases = [
+        (1e-3, 1e-2),
+        (1.0, 10.0),
+        (1e4, 1e5),
+        (2.7e5, 2.7e6),
+        (1.0, 2.7e5),
+    ];
+    for (s, eye) in cases {
+        let mut scene = scene_with(vec![]);
+        let ico = triangles(
+            &mut scene,
+            &icosphere(DVec3::new(-2.0 * s, 0.3 * s, 0.0), s, 3),
+            0,
+        );
+        scene.root = Node::group(vec![sphere(DVec3::new(2.0 * s, 0.5 * s, -s), s, 0), ico]);
+        let w = World::build(&scene, 0.0).unwrap();
+        let own = |object: u32| {
+            if object == 0 {
+                0..1
+            } else {
+                1..w.object_count()
+            }
+        };
+        let mut rng = Rng::new(s.to_bits());
+        let (mut tested, mut bad) = (0, Vec::new());
+        for _ in 0..4000 {
+            let target = rng.vec(-3.0 * s, 3.0 * s);
+            let o = DVec3::new(0.0, 0.0, eye) + rng.vec(-0.1, 0.1) * eye;
+            let r = Ray::new(o.as_vec3(), (target - o).normalize().as_vec3());
+            let Some(h) = w.intersect(&r, f32::INFINITY) else {
+                continue;
+            };
+            tested += 1;
+            let facing = if r.dir.dot(h.ng) < 0.0 { h.ng } else { -h.ng };
+            let reflected = r.dir - 2.0 * r.dir.dot(facing) * facing;
+            let mut outward = rng.unit().as_vec3();
+            if outward.dot(facing) < 0.0 {
+                outward = -outward;
+            }
+            for dir in [reflected, outward] {
+                let spawned = Ray::new(h.spawn_origin(dir), dir);
+                if let Some(again) = w.intersect(&spawned, f32::INFINITY) {
+                    if own(h.object).contains(&again.object) {
+                        bad.push((h.p, dir, again.t));
+                    }
+                }
+            }
+            // Into the solid: the next hit is the far side, a chord away.
+            let inward = (-facing + 0.5 * rng.unit().as_vec3()).normalize();
+            if inward.dot(facing) < -0.5 {
+                let spawned = Ray::new(h.spawn_origin(inward), inward);
+                match w.intersect(&spawned, f32::INFINITY) {
+                    Some(far) if far.t > 0.3 * s as f32 => {}
+                    other => bad.push((h.p, inward, other.map_or(-1.0, |x| x.t))),
+                }
+            }
+        }
+        assert!(tested > 500, "scale {s}: only {tested} hits");
+        assert!(
+            bad.is_empty(),
+            "scale {s}, eye {eye}: {} self-hits, first {:?}",
+            bad.len(),
+            bad[0]
+        );
+    }
+}
+
+/// Throughput of closest-hit queries on ~100k triangles (an icosphere of
+/// 81920 plus 20480 random ones). Run by hand:
+/// `cargo test --release -p prism-core --lib closest_hit_throughput -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn closest_hit_throughput() {
+    let mut s = scene_with(vec![]);
+    let mut verts = icosphere(DVec3::ZERO, 1.0, 6);
+    let mut rng = Rng::new(3);
+    for _ in 0..20480 {
+        let c = rng.vec(-3.0, 3.0);
+        for _ in 0..3 {
+            verts.push((c + rng.vec(-0.05, 0.05)).as_vec3().to_array());
+        }
+    }
+    let mesh = triangles(&mut s, &verts, 0);
+    s.root = mesh;
+    let start = std::time::Instant::now();
+    let w = World::build(&s, 0.0).unwrap();
+    let build = start.elapsed();
+    let rays: Vec<Ray> = (0..1_000_000)
+        .map(|_| {
+            let o = rng.vec(-1.0, 1.0) + DVec3::new(0.0, 0.0, 8.0);
+            let t = rng.vec(-3.0, 3.0);
+            Ray::new(o.as_vec3(), (t - o).normalize().as_vec3())
+        })
+        .collect();
+    let start = std::time::Instant::now();
+    let hits = rays
+        .iter()
+        .filter(|r| w.intersect(r, f32::INFINITY).is_some())
+        .count();
+    let secs = start.elapsed().as_secs_f64();
+    eprintln!(
+        "{} triangles, {} BVH nodes, build {:.1} ms; {} rays ({} hits) in {:.3} s: {:.2} Mrays/s single-threaded",
+        w.triangle_count(),
+        w.bvh_node_count(),
+        build.as_secs_f64() * 1e3,
+        rays.len(),
+        hits,
+        secs,
+        rays.len() as f64 / secs / 1e6
+    );
 }
