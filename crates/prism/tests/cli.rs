@@ -81,8 +81,7 @@ fn bad_input_exits_2_with_a_located_diagnostic() {
 fn strict_turns_warnings_into_errors() {
     let dir = temp_dir("strict");
     // A vertex count larger than the vertices given is only a warning.
-    let text = format!("{SPHERE}");
-    let text = text.replace(
+    let text = SPHERE.replace(
         "#shape_sphere",
         "#vertex_num 2\n#vertex 0 0 0 0 0 0 0 0\n#shape_sphere",
     );
