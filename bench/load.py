@@ -69,7 +69,7 @@ def main():
         info = subprocess.run([PRISM, "info", path], capture_output=True, text=True, check=True).stdout
         tris = int(re.search(r"triangles:\s+(\d+)", info).group(1))
         verts = int(re.search(r"vertices:\s+(\d+)", info).group(1))
-        mem = int(re.search(r"\((\d+) bytes\)\s*$", info, re.M).group(1))
+        mem = int(re.search(r"memory:.*\((\d+) bytes\)", info).group(1))
         js = os.path.join(OUT, "hf.json")
         subprocess.run(["taskset", "-c", "0", "hyperfine", "-N", "-w", "1", "-r", str(a.runs), "--export-json", js,
                         f"{PRISM} check {path}"], check=True, capture_output=True)
