@@ -6,7 +6,7 @@
 //! can replace this one behind the same two traversal functions.
 
 use crate::geometry::{Aabb, Ray};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 const BINS: usize = 16;
 /// Leaves never hold more primitives than this (unless they all share one
@@ -30,9 +30,7 @@ pub struct Node {
     min: [f32; 3],
     offset: u32,
     max: [f32; 3],
-    count: u16,
-    axis: u8,
-    _pad: u8,
+    count: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<Node>() == 32);
@@ -51,7 +49,6 @@ enum Built {
     },
     Interior {
         bounds: Aabb,
-        axis: u8,
         children: Box<(Built, Built)>,
     },
 }
@@ -113,17 +110,14 @@ impl Bvh {
                 offset: 0,
                 max: b.max.to_array(),
                 count: 0,
-                axis: 0,
-                _pad: 0,
             };
             match node {
                 Built::Leaf { start, count, .. } => {
                     flat.offset = *start as u32;
-                    flat.count = *count as u16;
+                    flat.count = *count as u32;
                     self.nodes.push(flat);
                 }
-                Built::Interior { axis, children, .. } => {
-                    flat.axis = *axis;
+                Built::Interior { children, .. } => {
                     self.nodes.push(flat);
                     // First child is popped first and lands right after us.
                     stack.push((&children.1, here));
@@ -143,43 +137,64 @@ impl Bvh {
 
     /// Visits, nearest subtree first, every primitive whose leaf box the ray
     /// meets before the current bound; `visit(prim)` returns the new bound
-    /// (the closest hit so far, inclusive, so ties can be decided).
+    /// (the closest hit so far, inclusive, so ties can be decided). Both
+    /// children are tested at their parent; the farther one waits on the
+    /// stack with its entry distance and is skipped if the bound has since
+    /// moved in front of it.
     #[inline]
     pub fn closest(&self, ray: &Ray, t_max: f32, mut visit: impl FnMut(u32) -> f32) {
-        if self.nodes.is_empty() {
-            return;
-        }
         let slab = Slab::new(ray);
         let mut bound = t_max;
-        let mut stack = [0u32; STACK];
+        match self.nodes.first() {
+            Some(root) if slab.enter(root, bound).is_some() => {}
+            _ => return,
+        }
+        let mut stack = [(0u32, 0f32); STACK];
         let mut top = 0;
         let mut at = 0u32;
         loop {
             let node = &self.nodes[at as usize];
-            if slab.hits(node, bound) {
-                if node.count > 0 {
-                    let start = node.offset as usize;
-                    for &prim in &self.order[start..start + node.count as usize] {
-                        bound = visit(prim);
+            if node.count > 0 {
+                let start = node.offset as usize;
+                for &prim in &self.order[start..start + node.count as usize] {
+                    bound = visit(prim);
+                }
+            } else {
+                let (a, b) = (at + 1, node.offset);
+                let ta = slab.enter(&self.nodes[a as usize], bound);
+                let tb = slab.enter(&self.nodes[b as usize], bound);
+                match (ta, tb) {
+                    (Some(ta), Some(tb)) => {
+                        let (near, far, t_far) = if tb < ta { (b, a, ta) } else { (a, b, tb) };
+                        if top < STACK {
+                            stack[top] = (far, t_far);
+                            top += 1;
+                        }
+                        at = near;
+                        continue;
                     }
-                } else if top < STACK {
-                    let (first, second) = (at + 1, node.offset);
-                    let (near, far) = if slab.negative[node.axis as usize] {
-                        (second, first)
-                    } else {
-                        (first, second)
-                    };
-                    stack[top] = far;
-                    top += 1;
-                    at = near;
-                    continue;
+                    (Some(_), None) => {
+                        at = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        at = b;
+                        continue;
+                    }
+                    (None, None) => {}
                 }
             }
-            if top == 0 {
-                return;
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                let (next, t_enter) = stack[top];
+                if t_enter <= bound {
+                    at = next;
+                    break;
+                }
             }
-            top -= 1;
-            at = stack[top];
         }
     }
 
@@ -187,13 +202,13 @@ impl Bvh {
     /// until `visit(prim)` returns `true` (stop).
     #[inline]
     pub fn any(&self, ray: &Ray, t_max: f32, mut visit: impl FnMut(u32) -> bool) {
-        if self.nodes.is_empty() {
-            return;
-        }
         let slab = Slab::new(ray);
         let mut stack = [0u32; STACK];
         let mut top = 0;
         let mut at = 0u32;
+        if self.nodes.is_empty() {
+            return;
+        }
         loop {
             let node = &self.nodes[at as usize];
             if slab.hits(node, t_max) {
@@ -220,11 +235,10 @@ impl Bvh {
     }
 }
 
-/// The ray prepared for slab tests.
+/// The ray prepared for slab tests (16-byte SIMD vectors).
 struct Slab {
-    origin: Vec3,
-    inv_dir: Vec3,
-    negative: [bool; 3],
+    origin: Vec3A,
+    inv_dir: Vec3A,
 }
 
 /// Widens the far slab distance by 2γ(3) (pbrt-v4 6.8.2) so rounding never
@@ -233,21 +247,25 @@ const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::
 
 impl Slab {
     fn new(ray: &Ray) -> Slab {
-        let inv_dir = ray.dir.recip();
         Slab {
-            origin: ray.origin,
-            inv_dir,
-            negative: [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0],
+            origin: ray.origin.into(),
+            inv_dir: Vec3A::from(ray.dir).recip(),
         }
     }
 
     #[inline]
     fn hits(&self, node: &Node, t_max: f32) -> bool {
-        let t0 = (Vec3::from_array(node.min) - self.origin) * self.inv_dir;
-        let t1 = (Vec3::from_array(node.max) - self.origin) * self.inv_dir;
+        self.enter(node, t_max).is_some()
+    }
+
+    /// Where the ray enters the node's box on `[0, t_max]`, if it does.
+    #[inline]
+    fn enter(&self, node: &Node, t_max: f32) -> Option<f32> {
+        let t0 = (Vec3A::from_array(node.min) - self.origin) * self.inv_dir;
+        let t1 = (Vec3A::from_array(node.max) - self.origin) * self.inv_dir;
         let near = t0.min(t1).max_element().max(0.0);
         let far = t0.max(t1).min_element().min(t_max) * FAR_SCALE;
-        near <= far
+        (near <= far).then_some(near)
     }
 }
 
@@ -273,20 +291,19 @@ fn build_range(items: &mut [Item], start: usize, depth: usize) -> Built {
         start,
         count,
     };
-    let (mid, axis) = match split {
+    let mid = match split {
         Some(Decision::Leaf) => return leaf,
         Some(Decision::Split(axis, bin)) => {
             let mid = partition(items, |it| bin_of(&centroids, axis, it.centroid) < bin);
             if mid == 0 || mid == count {
-                (median_split(items, widest), widest)
+                median_split(items, widest)
             } else {
-                (mid, axis)
+                mid
             }
         }
         None if count <= MAX_LEAF => return leaf,
-        None => (median_split(items, widest), widest),
+        None => median_split(items, widest),
     };
-    let axis = axis as u8;
     let (left, right) = items.split_at_mut(mid);
     let (a, b) = if count >= PARALLEL_THRESHOLD {
         rayon::join(
@@ -301,7 +318,6 @@ fn build_range(items: &mut [Item], start: usize, depth: usize) -> Built {
     };
     Built::Interior {
         bounds,
-        axis,
         children: Box::new((a, b)),
     }
 }

@@ -922,47 +922,57 @@ fn spawned_rays_never_rehit_their_own_surface_at_any_scale() {
     }
 }
 
-/// Throughput of closest-hit queries on ~100k triangles (an icosphere of
-/// 81920 plus 20480 random ones). Run by hand:
+/// Throughput of closest-hit queries on 102400 triangles: a mesh-like
+/// scene (icospheres of 81920 and 20480 triangles, camera-style rays) and a
+/// cloud of 102400 random small triangles (rays through it mostly miss, the
+/// hard case). Run by hand:
 /// `cargo test --release -p prism-core --lib closest_hit_throughput -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn closest_hit_throughput() {
-    let mut s = scene_with(vec![]);
-    let mut verts = icosphere(DVec3::ZERO, 1.0, 6);
     let mut rng = Rng::new(3);
-    for _ in 0..20480 {
-        let c = rng.vec(-3.0, 3.0);
-        for _ in 0..3 {
-            verts.push((c + rng.vec(-0.05, 0.05)).as_vec3().to_array());
-        }
+    for cloud in [false, true] {
+        let mut s = scene_with(vec![]);
+        let verts = if cloud {
+            let mut v = Vec::new();
+            for _ in 0..102400 {
+                let c = rng.vec(-3.0, 3.0);
+                for _ in 0..3 {
+                    v.push((c + rng.vec(-0.05, 0.05)).as_vec3().to_array());
+                }
+            }
+            v
+        } else {
+            let mut v = icosphere(DVec3::ZERO, 1.0, 6);
+            v.extend(icosphere(DVec3::new(1.5, 0.5, 0.5), 0.6, 5));
+            v
+        };
+        s.root = triangles(&mut s, &verts, 0);
+        let start = std::time::Instant::now();
+        let w = World::build(&s, 0.0).unwrap();
+        let build = start.elapsed();
+        let rays: Vec<Ray> = (0..1_000_000)
+            .map(|_| {
+                let o = rng.vec(-0.1, 0.1) + DVec3::new(0.0, 0.0, 8.0);
+                let t = rng.vec(-2.0, 2.0);
+                Ray::new(o.as_vec3(), (t - o).normalize().as_vec3())
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        let hits = rays
+            .iter()
+            .filter(|r| w.intersect(r, f32::INFINITY).is_some())
+            .count();
+        let secs = start.elapsed().as_secs_f64();
+        eprintln!(
+            "{}: {} triangles, {} BVH nodes, build {:.1} ms; {} rays ({} hits): {:.2} Mrays/s on one thread",
+            if cloud { "random cloud" } else { "icospheres" },
+            w.triangle_count(),
+            w.bvh_node_count(),
+            build.as_secs_f64() * 1e3,
+            rays.len(),
+            hits,
+            rays.len() as f64 / secs / 1e6
+        );
     }
-    let mesh = triangles(&mut s, &verts, 0);
-    s.root = mesh;
-    let start = std::time::Instant::now();
-    let w = World::build(&s, 0.0).unwrap();
-    let build = start.elapsed();
-    let rays: Vec<Ray> = (0..1_000_000)
-        .map(|_| {
-            let o = rng.vec(-1.0, 1.0) + DVec3::new(0.0, 0.0, 8.0);
-            let t = rng.vec(-3.0, 3.0);
-            Ray::new(o.as_vec3(), (t - o).normalize().as_vec3())
-        })
-        .collect();
-    let start = std::time::Instant::now();
-    let hits = rays
-        .iter()
-        .filter(|r| w.intersect(r, f32::INFINITY).is_some())
-        .count();
-    let secs = start.elapsed().as_secs_f64();
-    eprintln!(
-        "{} triangles, {} BVH nodes, build {:.1} ms; {} rays ({} hits) in {:.3} s: {:.2} Mrays/s single-threaded",
-        w.triangle_count(),
-        w.bvh_node_count(),
-        build.as_secs_f64() * 1e3,
-        rays.len(),
-        hits,
-        secs,
-        rays.len() as f64 / secs / 1e6
-    );
 }
