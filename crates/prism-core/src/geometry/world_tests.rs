@@ -888,6 +888,15 @@ fn spawned_rays_never_rehit_their_own_surface_at_any_scale() {
                 continue;
             };
             tested += 1;
+            if h.object == 0 {
+                // On the sphere to f32 precision, however far the eye.
+                let c = DVec3::new(2.0 * s, 0.5 * s, -s);
+                let r_err = ((h.p.as_dvec3() - c).length() - s).abs();
+                assert!(
+                    r_err < 1e-5 * s,
+                    "scale {s}, eye {eye}: {r_err} off the sphere"
+                );
+            }
             let facing = if r.dir.dot(h.ng) < 0.0 { h.ng } else { -h.ng };
             let reflected = r.dir - 2.0 * r.dir.dot(facing) * facing;
             let mut outward = rng.unit().as_vec3();
