@@ -8,6 +8,10 @@
 //! missing, or one PROVENANCE.md lists as defective, refused at its real
 //! problem.
 
+mod common;
+
+use common::{scene_files, shared};
+
 use prism_core::reader::{load, LoadOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -16,37 +20,6 @@ use std::time::Duration;
 
 /// A file that takes longer than this to load counts as a hang.
 const PER_FILE_LIMIT: Duration = Duration::from_secs(30);
-
-fn shared() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-}
-
-fn scene_files() -> Vec<PathBuf> {
-    let root = shared().join("scenes");
-    let mut out = Vec::new();
-    let mut stack = vec![root.join("public"), root.join("spd/nff")];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if matches!(
-                p.extension()
-                    .and_then(|x| x.to_str())
-                    .map(str::to_ascii_lowercase)
-                    .as_deref(),
-                Some("ray") | Some("nff")
-            ) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 #[derive(Clone, Debug, PartialEq, Eq)]
 struct Outcome {

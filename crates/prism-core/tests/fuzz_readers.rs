@@ -1,15 +1,15 @@
 //! Property tests: random and mutated scene text fed to every reader gives
 //! diagnostics, never a panic or a hang.
 
+mod common;
+
+use common::shared;
+
 use prism_core::reader::{load_source, LoadOptions};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
-
-fn shared() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
-}
 
 /// One real file per reader, as the seed for mutations.
 fn seeds() -> Vec<(PathBuf, Vec<u8>)> {

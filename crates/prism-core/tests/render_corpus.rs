@@ -6,60 +6,21 @@
 //! `0 0 0 ...` are rendered with the automatic camera instead. Prints one line per file and a summary table; run with
 //! `cargo test --test render_corpus -- --nocapture` to see it.
 
+mod common;
+
+use common::{scene_files, shared};
+
 use prism_core::geometry::World;
 use prism_core::reader::{load, LoadOptions};
 use prism_core::render::{self, mesh_view, CameraRays, RenderOptions};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 /// A scene that takes longer than this (load + build + render, debug
 /// profile) counts as a hang.
 const PER_SCENE_LIMIT: Duration = Duration::from_secs(60);
-
-/// The shared data folder: `$PRISM_SHARED`, else the first `shared/` with a
-/// `scenes/` folder beside the crate or one of its ancestors (the checkout
-/// may be `/work/main` or a worktree deeper down).
-fn shared() -> PathBuf {
-    if let Some(p) = std::env::var_os("PRISM_SHARED") {
-        return PathBuf::from(p);
-    }
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .ancestors()
-        .map(|a| a.join("shared"))
-        .find(|s| s.join("scenes").is_dir())
-        .unwrap_or_else(|| manifest.join("../../../shared"))
-}
-
-/// Every `.ray` file under `public/` and every `.nff` under `spd/nff/`.
-fn scene_files() -> Vec<PathBuf> {
-    let root = shared().join("scenes");
-    let mut out = Vec::new();
-    for (dir, ext) in [(root.join("public"), "ray"), (root.join("spd/nff"), "nff")] {
-        let mut stack = vec![dir];
-        while let Some(dir) = stack.pop() {
-            let Ok(entries) = std::fs::read_dir(&dir) else {
-                continue;
-            };
-            for e in entries.flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p
-                    .extension()
-                    .and_then(|x| x.to_str())
-                    .is_some_and(|x| x.eq_ignore_ascii_case(ext))
-                {
-                    out.push(p);
-                }
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 /// What happened to one file.
 #[derive(Clone, Debug, PartialEq)]

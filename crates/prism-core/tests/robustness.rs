@@ -6,6 +6,10 @@
 //!   position, light positions and attenuation distances) renders the same
 //!   8-bit image as at scale 1, to one level on at least 99.9% of pixels.
 
+mod common;
+
+use common::shared;
+
 use glam::{DMat4, DVec3, Vec2, Vec3};
 use prism_core::geometry::{Ray, SurfaceHit, World};
 use prism_core::reader::{load, LoadOptions};
@@ -14,21 +18,6 @@ use prism_core::scene::{
     Attenuation, Camera, Color, Format, Light, LightKind, Material, Mesh, Node, Scene, Shape,
     Transform, Tri,
 };
-use std::path::{Path, PathBuf};
-
-/// The shared data folder: `$PRISM_SHARED`, else the first `shared/` with a
-/// `scenes/` folder beside the crate or one of its ancestors.
-fn shared() -> PathBuf {
-    if let Some(p) = std::env::var_os("PRISM_SHARED") {
-        return PathBuf::from(p);
-    }
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .ancestors()
-        .map(|a| a.join("shared"))
-        .find(|s| s.join("scenes").is_dir())
-        .unwrap_or_else(|| manifest.join("../../../shared"))
-}
 
 fn load_scene(relative: &str) -> Scene {
     let path = shared().join("scenes").join(relative);
