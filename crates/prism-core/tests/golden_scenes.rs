@@ -13,61 +13,11 @@ mod common;
 use common::shared;
 use prism_core::geometry::World;
 use prism_core::reader::{load, load_source, LoadOptions, Loaded};
-use prism_core::render::{self, mesh_view, output, Film, RenderOptions};
+use prism_core::render::{self, mesh_view, Film, RenderOptions};
 use prism_core::Scene;
-use std::path::PathBuf;
 
-fn golden_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden/scenes")
-        .join(format!("{name}.png"))
-}
-
-/// Compares `film` (8-bit quantised) with the stored reference, or stores
-/// it when `PRISM_BLESS=1`.
 fn check(name: &str, film: &Film) {
-    let path = golden_path(name);
-    if std::env::var("PRISM_BLESS").as_deref() == Ok("1") {
-        output::write(&path, film).expect("write golden image");
-        return;
-    }
-    let expected = image::open(&path)
-        .unwrap_or_else(|e| {
-            panic!(
-                "{}: {e} (run with PRISM_BLESS=1 to create it)",
-                path.display()
-            )
-        })
-        .to_rgb8();
-    assert_eq!(
-        (expected.width(), expected.height()),
-        (film.width, film.height),
-        "{name}: size"
-    );
-    let actual = film.to_rgb8();
-    let mut worst = (0u8, 0usize);
-    let mut off = 0;
-    for (i, (a, e)) in actual.iter().zip(expected.as_raw()).enumerate() {
-        let d = a.abs_diff(*e);
-        if d > 1 {
-            off += 1;
-        }
-        if d > worst.0 {
-            worst = (d, i);
-        }
-    }
-    if off > 0 {
-        let dump = std::env::temp_dir().join(format!("prism-golden-scenes-{name}.png"));
-        let _ = output::write(&dump, film);
-        let px = worst.1 / 3;
-        panic!(
-            "{name}: {off} channels differ by more than 1 level; worst {} at pixel ({}, {}); actual image in {}",
-            worst.0,
-            px % film.width as usize,
-            px / film.width as usize,
-            dump.display()
-        );
-    }
+    common::check_golden("scenes", name, film);
 }
 
 /// The scene of a load, or a panic showing every diagnostic. `clean`

@@ -46,3 +46,57 @@ pub fn scene_files() -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// Compares `film` (8-bit quantised) with the reference image
+/// `tests/golden/<folder>/<name>.png` at a tolerance of one level per
+/// channel, or stores it when `PRISM_BLESS=1`. On a mismatch the actual
+/// image goes to the temp folder.
+pub fn check_golden(folder: &str, name: &str, film: &prism_core::render::Film) {
+    use prism_core::render::output;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(folder)
+        .join(format!("{name}.png"));
+    if std::env::var("PRISM_BLESS").as_deref() == Ok("1") {
+        output::write(&path, film).expect("write golden image");
+        return;
+    }
+    let expected = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (run with PRISM_BLESS=1 to create it)",
+                path.display()
+            )
+        })
+        .to_rgb8();
+    assert_eq!(
+        (expected.width(), expected.height()),
+        (film.width, film.height),
+        "{name}: size"
+    );
+    let actual = film.to_rgb8();
+    let mut worst = (0u8, 0usize);
+    let mut off = 0;
+    for (i, (a, e)) in actual.iter().zip(expected.as_raw()).enumerate() {
+        let d = a.abs_diff(*e);
+        if d > 1 {
+            off += 1;
+        }
+        if d > worst.0 {
+            worst = (d, i);
+        }
+    }
+    if off > 0 {
+        let dump = std::env::temp_dir()
+            .join(format!("prism-golden-{folder}-{name}.png").replace('/', "-"));
+        let _ = output::write(&dump, film);
+        let px = worst.1 / 3;
+        panic!(
+            "{name}: {off} channels differ by more than 1 level; worst {} at pixel ({}, {}); actual image in {}",
+            worst.0,
+            px % film.width as usize,
+            px / film.width as usize,
+            dump.display()
+        );
+    }
+}
