@@ -9,6 +9,8 @@ pub mod geometry;
 pub mod reader;
 pub mod render;
 pub mod scene;
+#[cfg(test)]
+mod test_util;
 
 pub use diagnostics::{Diagnostic, Diagnostics, Severity, SourceMap, Span};
 pub use scene::Scene;

@@ -1426,16 +1426,9 @@ mod tests {
     use super::*;
     use crate::diagnostics::Severity;
     use crate::scene::Animation;
+    use crate::test_util::temp_dir;
     use std::path::PathBuf;
     use std::sync::Arc;
-
-    /// A fresh folder for files a test writes.
-    fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("prism-ray-a-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
 
     struct Read {
         result: Result<Part, Diagnostic>,

@@ -1126,6 +1126,7 @@ fn plural(n: usize) -> &'static str {
 mod tests {
     use super::*;
     use crate::scene::Animation;
+    use crate::test_util::temp_dir;
     use std::path::{Path, PathBuf};
     use std::sync::Arc;
 
@@ -1207,13 +1208,6 @@ mod tests {
             [Node::Shape { shape, material: 0 }] => shape.clone(),
             other => panic!("expected one shape, got {other:?}"),
         }
-    }
-
-    fn temp_dir(tag: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("prism-ray-c-{}-{tag}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
     }
 
     #[test]

@@ -1838,8 +1838,9 @@ mod tests {
     use crate::diagnostics::Severity;
     use crate::reader::{load, load_source, LoadOptions, Loaded};
     use crate::scene::Scene;
+    use crate::test_util::temp_dir;
     use std::f64::consts::PI;
-    use std::path::{Path, PathBuf};
+    use std::path::Path;
 
     const V02: &str = "#version HMCCS155FALL2002\n";
     const V05: &str = "#version HMCCS155FALL2005\n";
@@ -1907,13 +1908,6 @@ mod tests {
             } => (*m, children),
             other => panic!("expected a group, found {other:?}"),
         }
-    }
-
-    fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("prism-ray-d-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
     }
 
     #[test]
