@@ -355,6 +355,30 @@ pub(super) fn directional_light(v: [f64; 6]) -> Option<Light> {
     (direction != DVec3::ZERO).then(|| Light::single(LightKind::Directional { direction }, rgb(&v)))
 }
 
+/// Reads `#light_point`, `#light_spot` or `#light_dir` (one-colour
+/// layouts of a1/a2/b) into `part`; a zero direction skips the light with a
+/// warning.
+pub(super) fn read_light<'t>(
+    ctx: &mut LoadContext,
+    part: &mut Part,
+    lex: &mut Lexer<'t>,
+    tok: Token<'t>,
+) -> Result<(), Diagnostic> {
+    let light = match tok.text {
+        "#light_point" => Some(point_light(Args::new(tok, POINT_LAYOUT).numbers(lex)?)),
+        "#light_spot" => spot_light(Args::new(tok, SPOT_LAYOUT).numbers(lex)?),
+        _ => directional_light(Args::new(tok, DIR_LAYOUT).numbers(lex)?),
+    };
+    match light {
+        Some(light) => part.lights.push(light),
+        None => ctx.warn(
+            tok.span,
+            format!("`{}` has a zero direction vector: light skipped", tok.text),
+        ),
+    }
+    Ok(())
+}
+
 /// A file name as the loader should be given it: unchanged when it resolves
 /// the usual way, else the absolute path of a match in one of the four
 /// folders above the including file (with a warning).
@@ -914,20 +938,7 @@ impl<'t, 'c> Reader<'t, 'c> {
     fn light(&mut self, tok: Token<'t>) -> Result<(), Diagnostic> {
         self.global(tok)?;
         self.count_item(tok, Counted::Light)?;
-        let lex = &mut self.lex;
-        let light = match tok.text {
-            "#light_point" => Some(point_light(Args::new(tok, POINT_LAYOUT).numbers(lex)?)),
-            "#light_spot" => spot_light(Args::new(tok, SPOT_LAYOUT).numbers(lex)?),
-            _ => directional_light(Args::new(tok, DIR_LAYOUT).numbers(lex)?),
-        };
-        match light {
-            Some(light) => self.part.lights.push(light),
-            None => self.ctx.warn(
-                tok.span,
-                format!("`{}` has a zero direction vector: light skipped", tok.text),
-            ),
-        }
-        Ok(())
+        read_light(self.ctx, &mut self.part, &mut self.lex, tok)
     }
 
     fn texture(&mut self, tok: Token<'t>) -> Result<(), Diagnostic> {

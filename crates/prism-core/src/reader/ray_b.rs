@@ -11,8 +11,7 @@
 
 use super::lexer::{Comments, Lexer, Token};
 use super::ray_a::{
-    camera, directional_light, locate, point_light, spot_light, Args, FileMesh, CAMERA_LAYOUT,
-    DIR_LAYOUT, POINT_LAYOUT, SPOT_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
+    camera, locate, read_light, Args, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
 };
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
@@ -291,20 +290,7 @@ impl<'t> Reader<'t, '_> {
     }
 
     fn light(&mut self, tok: Token<'t>) -> Result<(), Diagnostic> {
-        let lex = &mut self.lex;
-        let light = match tok.text {
-            "#light_point" => Some(point_light(Args::new(tok, POINT_LAYOUT).numbers(lex)?)),
-            "#light_spot" => spot_light(Args::new(tok, SPOT_LAYOUT).numbers(lex)?),
-            _ => directional_light(Args::new(tok, DIR_LAYOUT).numbers(lex)?),
-        };
-        match light {
-            Some(light) => self.part.lights.push(light),
-            None => self.ctx.warn(
-                tok.span,
-                format!("`{}` has a zero direction vector: light skipped", tok.text),
-            ),
-        }
-        Ok(())
+        read_light(self.ctx, &mut self.part, &mut self.lex, tok)
     }
 
     /// `#camera x y z  tx ty tz  ux uy uz  ha`: a direction (not a point)
