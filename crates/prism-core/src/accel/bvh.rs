@@ -1,130 +1,127 @@
-//! A bounding volume hierarchy over primitive bounds: binned SAH build
-//! (16 bins on each axis), in parallel with rayon for large inputs,
-//! flattened depth-first into 32-byte nodes with compact leaves (a range of
-//! the primitive order). The traversals only see primitive indices; what a
-//! primitive is stays with the caller, so a wider node layout (8-wide SIMD)
-//! can replace this one behind the same two traversal functions.
+//! The 8-wide BVH: the binary SAH tree collapsed (largest child first)
+//! into nodes of up to eight children whose boxes are stored as arrays, so
+//! one SIMD slab test covers all of them. Leaves are ranges (at most
+//! `MAX_LEAF` long) of the primitive order the build returns; what a
+//! primitive is stays with the caller's `Visitor`.
 
+pub use super::build::LeafCost;
+#[cfg(test)]
+use super::build::MAX_LEAF;
+use super::build::{build_binary, Built, MAX_DEPTH};
+use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
 use crate::geometry::{Aabb, Ray};
-use glam::{Vec3, Vec3A};
+use std::mem::MaybeUninit;
 
-const BINS: usize = 16;
-/// Leaves never hold more primitives than this (unless they all share one
-/// centroid and the median split cannot separate them either).
-const MAX_LEAF: usize = 8;
-/// Below this many primitives a subtree is built on the current thread.
-const PARALLEL_THRESHOLD: usize = 4096;
-/// Beyond this depth splits are object medians, which bounds the depth.
-const SAH_DEPTH: usize = 48;
-/// Traversal stack size: SAH_DEPTH + log2 of any primitive count, rounded up.
-const STACK: usize = 96;
-/// Cost of visiting a node relative to intersecting a primitive.
-const TRAVERSAL_COST: f32 = 1.0;
+/// A child reference: a node index, or `LEAF | start << 3 | (count - 1)`.
+type Ref = u32;
+const LEAF: Ref = 1 << 31;
+/// Primitives an order can hold with leaf starts fitting a `Ref`.
+pub const MAX_PRIMITIVES: usize = 1 << 28;
+/// Each level of a traversal pushes at most seven children.
+const STACK: usize = (LANES - 1) * MAX_DEPTH + 1;
 
-/// A flattened node, 32 bytes. Interior nodes have their first child right
-/// after them and `offset` = the second child; leaves have `count > 0`
-/// primitives starting at `offset` in `Bvh::order`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
-pub struct Node {
-    min: [f32; 3],
-    offset: u32,
-    max: [f32; 3],
-    count: u32,
+fn leaf_ref(start: usize, count: usize) -> Ref {
+    LEAF | (start as u32) << 3 | (count as u32 - 1)
 }
 
-const _: () = assert!(std::mem::size_of::<Node>() == 32);
+fn leaf_range(r: Ref) -> (u32, u32) {
+    ((r & !LEAF) >> 3, (r & 7) + 1)
+}
+
+/// 256 bytes: the children's boxes (empty slots hold empty boxes and are
+/// masked out by `valid`), their references.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Node {
+    boxes: Boxes8,
+    child: [Ref; LANES],
+    valid: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<Node>() == 256);
+
+/// What a query does with the primitives of a leaf: `order[start..start +
+/// count]` of the order `Bvh::build` returned. `K` is the SIMD kernel the
+/// traversal runs with, for the primitive tests.
+pub trait Visitor {
+    /// Closest-hit queries: tests the leaf, returns the new bound.
+    fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32;
+    /// Any-hit queries: tests the leaf, returns `true` to stop.
+    fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool;
+}
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
     nodes: Vec<Node>,
-    order: Vec<u32>,
-}
-
-enum Built {
-    Leaf {
-        bounds: Aabb,
-        start: usize,
-        count: usize,
-    },
-    Interior {
-        bounds: Aabb,
-        children: Box<(Built, Built)>,
-    },
-}
-
-impl Built {
-    fn bounds(&self) -> Aabb {
-        match self {
-            Built::Leaf { bounds, .. } | Built::Interior { bounds, .. } => *bounds,
-        }
-    }
-}
-
-/// A primitive during the build: its index, bounds and centroid.
-#[derive(Clone, Copy)]
-struct Item {
-    index: u32,
-    bounds: Aabb,
-    centroid: Vec3,
+    /// The root: a node, a leaf, or `None` for an empty tree.
+    root: Option<Ref>,
 }
 
 impl Bvh {
-    /// Builds over `bounds[i]` for primitive `i`; empty bounds are left out
-    /// (they can never be hit).
-    pub fn build(bounds: &[Aabb]) -> Bvh {
-        let mut items: Vec<Item> = bounds
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
-            .map(|(i, b)| Item {
-                index: i as u32,
-                bounds: *b,
-                centroid: b.center(),
-            })
-            .collect();
-        if items.is_empty() {
-            return Bvh::default();
+    /// Builds over `bounds[i]` for primitive `i` and returns the primitive
+    /// order the leaves index. Empty or non-finite bounds are left out
+    /// (they can never be hit); so is everything when there are more than
+    /// `MAX_PRIMITIVES` (callers check first).
+    pub fn build(bounds: &[Aabb], cost: LeafCost) -> (Bvh, Vec<u32>) {
+        if bounds.len() > MAX_PRIMITIVES {
+            return (Bvh::default(), Vec::new());
         }
-        let root = build_range(&mut items, 0, 0);
-        let mut bvh = Bvh {
-            nodes: Vec::with_capacity(2 * items.len()),
-            order: items.iter().map(|it| it.index).collect(),
+        let Some((root, order)) = build_binary(bounds, cost) else {
+            return (Bvh::default(), Vec::new());
         };
-        bvh.flatten(&root);
-        bvh
+        let mut bvh = Bvh {
+            nodes: Vec::with_capacity(order.len() / 4 + 1),
+            root: None,
+        };
+        bvh.root = Some(bvh.collapse(&root));
+        (bvh, order)
     }
 
-    fn flatten(&mut self, root: &Built) {
-        // Explicit stack: (node, index of its parent waiting for a second
-        // child offset, or u32::MAX).
-        let mut stack = vec![(root, u32::MAX)];
-        while let Some((node, parent)) = stack.pop() {
-            let here = self.nodes.len() as u32;
-            if parent != u32::MAX {
-                self.nodes[parent as usize].offset = here;
-            }
-            let b = node.bounds();
-            let mut flat = Node {
-                min: b.min.to_array(),
-                offset: 0,
-                max: b.max.to_array(),
-                count: 0,
+    /// Emits `node` (and below) as wide nodes; returns its reference.
+    fn collapse(&mut self, node: &Built) -> Ref {
+        let Built::Interior { children, .. } = node else {
+            let Built::Leaf { start, count, .. } = node else {
+                unreachable!()
             };
-            match node {
-                Built::Leaf { start, count, .. } => {
-                    flat.offset = *start as u32;
-                    flat.count = *count as u32;
-                    self.nodes.push(flat);
-                }
-                Built::Interior { children, .. } => {
-                    self.nodes.push(flat);
-                    // First child is popped first and lands right after us.
-                    stack.push((&children.1, here));
-                    stack.push((&children.0, u32::MAX));
-                }
+            return leaf_ref(*start, *count);
+        };
+        // Open the largest interior child until there are eight.
+        let mut kids: Vec<&Built> = vec![&children.0, &children.1];
+        while kids.len() < LANES {
+            let widest = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| matches!(k, Built::Interior { .. }))
+                .max_by(|a, b| area(&a.1.bounds()).total_cmp(&area(&b.1.bounds())))
+                .map(|(i, _)| i);
+            let Some(i) = widest else { break };
+            let Built::Interior { children, .. } = kids[i] else {
+                unreachable!()
+            };
+            kids[i] = &children.0;
+            kids.push(&children.1);
+        }
+        let here = self.nodes.len();
+        let empty = Aabb::EMPTY;
+        let mut boxes = Boxes8 {
+            b: [[0.0; LANES]; 6],
+        };
+        for (lane, b) in (0..LANES).map(|i| (i, kids.get(i).map_or(empty, |k| k.bounds()))) {
+            for axis in 0..3 {
+                boxes.b[2 * axis][lane] = b.min[axis];
+                boxes.b[2 * axis + 1][lane] = b.max[axis];
             }
         }
+        self.nodes.push(Node {
+            boxes,
+            child: [0; LANES],
+            valid: (1 << kids.len()) - 1,
+        });
+        for (lane, kid) in kids.iter().enumerate() {
+            let r = self.collapse(kid);
+            self.nodes[here].child[lane] = r;
+        }
+        here as Ref
     }
 
     pub fn node_count(&self) -> usize {
@@ -132,65 +129,104 @@ impl Bvh {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<Node>() + self.order.capacity() * 4
+        self.nodes.capacity() * std::mem::size_of::<Node>()
     }
 
-    /// Visits, nearest subtree first, every primitive whose leaf box the ray
-    /// meets before the current bound; `visit(prim)` returns the new bound
-    /// (the closest hit so far, inclusive, so ties can be decided). Both
-    /// children are tested at their parent; the farther one waits on the
-    /// stack with its entry distance and is skipped if the bound has since
-    /// moved in front of it.
+    /// Visits, nearest child first, every leaf whose box the ray meets
+    /// before the current bound (what `visitor.closest` returned last,
+    /// initially `t_max`). Children behind the bound are skipped when
+    /// popped.
     #[inline]
-    pub fn closest(&self, ray: &Ray, t_max: f32, mut visit: impl FnMut(u32) -> f32) {
-        let slab = Slab::new(ray);
-        let mut bound = t_max;
-        match self.nodes.first() {
-            Some(root) if slab.enter(root, bound).is_some() => {}
-            _ => return,
+    pub fn closest(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.closest_avx2(ray, t_max, visitor) };
         }
-        let mut stack = [(0u32, 0f32); STACK];
-        let mut top = 0;
-        let mut at = 0u32;
+        self.closest_with::<Portable>(ray, t_max, visitor)
+    }
+
+    /// Visits every leaf the ray meets on `[0, t_max]` until
+    /// `visitor.any` returns `true`.
+    #[inline]
+    pub fn any(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.any_avx2(ray, t_max, visitor) };
+        }
+        self.any_with::<Portable>(ray, t_max, visitor)
+    }
+
+    /// The portable traversals, for testing them on machines with AVX2.
+    #[cfg(test)]
+    pub(crate) fn closest_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.closest_with::<Portable>(ray, t_max, visitor)
+    }
+
+    #[cfg(test)]
+    pub(crate) fn any_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.any_with::<Portable>(ray, t_max, visitor)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn closest_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.closest_with::<super::simd::Avx2>(ray, t_max, visitor)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn any_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.any_with::<super::simd::Avx2>(ray, t_max, visitor)
+    }
+
+    #[inline(always)]
+    fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        let Some(mut at) = self.root else { return };
+        let r = RayBoxes::new(ray.origin, ray.dir);
+        let mut bound = t_max;
+        let mut stack = Stack::<(Ref, f32)>::new();
         loop {
-            let node = &self.nodes[at as usize];
-            if node.count > 0 {
-                let start = node.offset as usize;
-                for &prim in &self.order[start..start + node.count as usize] {
-                    bound = visit(prim);
-                }
+            if at & LEAF != 0 {
+                let (start, count) = leaf_range(at);
+                bound = visitor.closest::<K>(start, count);
             } else {
-                let (a, b) = (at + 1, node.offset);
-                let ta = slab.enter(&self.nodes[a as usize], bound);
-                let tb = slab.enter(&self.nodes[b as usize], bound);
-                match (ta, tb) {
-                    (Some(ta), Some(tb)) => {
-                        let (near, far, t_far) = if tb < ta { (b, a, ta) } else { (a, b, tb) };
-                        if top < STACK {
-                            stack[top] = (far, t_far);
-                            top += 1;
-                        }
-                        at = near;
+                let node = &self.nodes[at as usize];
+                let mut near = [0.0; LANES];
+                let mut mask = K::boxes(&node.boxes, &r, bound, &mut near) & node.valid;
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        at = node.child[first];
                         continue;
                     }
-                    (Some(_), None) => {
-                        at = a;
-                        continue;
+                    // Several: push them farthest first, go to the nearest.
+                    let mut hits = [(0, 0.0f32); LANES];
+                    hits[0] = (node.child[first], near[first]);
+                    let mut n = 1;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        hits[n] = (node.child[i], near[i]);
+                        n += 1;
                     }
-                    (None, Some(_)) => {
-                        at = b;
-                        continue;
+                    sort_far_to_near(&mut hits[..n]);
+                    for &h in &hits[..n - 1] {
+                        stack.push(h);
                     }
-                    (None, None) => {}
+                    at = hits[n - 1].0;
+                    continue;
                 }
             }
             loop {
-                if top == 0 {
+                let Some((next, t_enter)) = stack.pop() else {
                     return;
-                }
-                top -= 1;
-                let (next, t_enter) = stack[top];
-                if t_enter <= bound {
+                };
+                // The same slack as the box test: a triangle hit may lie
+                // rounding errors outside its box.
+                if t_enter <= bound * FAR_SCALE {
                     at = next;
                     break;
                 }
@@ -198,191 +234,46 @@ impl Bvh {
         }
     }
 
-    /// Visits every primitive whose leaf box the ray meets on `(0, t_max)`
-    /// until `visit(prim)` returns `true` (stop).
-    #[inline]
-    pub fn any(&self, ray: &Ray, t_max: f32, mut visit: impl FnMut(u32) -> bool) {
-        let slab = Slab::new(ray);
-        let mut stack = [0u32; STACK];
-        let mut top = 0;
-        let mut at = 0u32;
-        if self.nodes.is_empty() {
-            return;
-        }
+    #[inline(always)]
+    fn any_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        let Some(mut at) = self.root else { return };
+        let r = RayBoxes::new(ray.origin, ray.dir);
+        let mut stack = Stack::<Ref>::new();
         loop {
-            let node = &self.nodes[at as usize];
-            if slab.hits(node, t_max) {
-                if node.count > 0 {
-                    let start = node.offset as usize;
-                    for &prim in &self.order[start..start + node.count as usize] {
-                        if visit(prim) {
-                            return;
-                        }
-                    }
-                } else if top < STACK {
-                    stack[top] = node.offset;
-                    top += 1;
-                    at += 1;
-                    continue;
+            if at & LEAF != 0 {
+                let (start, count) = leaf_range(at);
+                if visitor.any::<K>(start, count) {
+                    return;
+                }
+            } else {
+                let node = &self.nodes[at as usize];
+                let mut near = [0.0; LANES];
+                let mut mask = K::boxes(&node.boxes, &r, t_max, &mut near) & node.valid;
+                while mask != 0 {
+                    let i = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    stack.push(node.child[i]);
                 }
             }
-            if top == 0 {
-                return;
-            }
-            top -= 1;
-            at = stack[top];
-        }
-    }
-}
-
-/// The ray prepared for slab tests (16-byte SIMD vectors).
-struct Slab {
-    origin: Vec3A,
-    inv_dir: Vec3A,
-}
-
-/// Widens the far slab distance by 2γ(3) (pbrt-v4 6.8.2) so rounding never
-/// culls a box the ray touches.
-const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
-
-impl Slab {
-    fn new(ray: &Ray) -> Slab {
-        Slab {
-            origin: ray.origin.into(),
-            inv_dir: Vec3A::from(ray.dir).recip(),
-        }
-    }
-
-    #[inline]
-    fn hits(&self, node: &Node, t_max: f32) -> bool {
-        self.enter(node, t_max).is_some()
-    }
-
-    /// Where the ray enters the node's box on `[0, t_max]`, if it does.
-    #[inline]
-    fn enter(&self, node: &Node, t_max: f32) -> Option<f32> {
-        let t0 = (Vec3A::from_array(node.min) - self.origin) * self.inv_dir;
-        let t1 = (Vec3A::from_array(node.max) - self.origin) * self.inv_dir;
-        let near = t0.min(t1).max_element().max(0.0);
-        let far = t0.max(t1).min_element().min(t_max) * FAR_SCALE;
-        (near <= far).then_some(near)
-    }
-}
-
-fn build_range(items: &mut [Item], start: usize, depth: usize) -> Built {
-    let bounds = items.iter().fold(Aabb::EMPTY, |b, it| b.union(it.bounds));
-    let count = items.len();
-    if count == 1 {
-        return Built::Leaf {
-            bounds,
-            start,
-            count,
-        };
-    }
-    let centroids = items.iter().fold(Aabb::EMPTY, |b, it| b.grow(it.centroid));
-    let split = if depth < SAH_DEPTH {
-        sah_split(items, &bounds, &centroids)
-    } else {
-        None
-    };
-    let widest = centroids.extent().max_position();
-    let leaf = Built::Leaf {
-        bounds,
-        start,
-        count,
-    };
-    let mid = match split {
-        Some(Decision::Leaf) => return leaf,
-        Some(Decision::Split(axis, bin)) => {
-            let mid = partition(items, |it| bin_of(&centroids, axis, it.centroid) < bin);
-            if mid == 0 || mid == count {
-                median_split(items, widest)
-            } else {
-                mid
-            }
-        }
-        None if count <= MAX_LEAF => return leaf,
-        None => median_split(items, widest),
-    };
-    let (left, right) = items.split_at_mut(mid);
-    let (a, b) = if count >= PARALLEL_THRESHOLD {
-        rayon::join(
-            || build_range(left, start, depth + 1),
-            || build_range(right, start + mid, depth + 1),
-        )
-    } else {
-        (
-            build_range(left, start, depth + 1),
-            build_range(right, start + mid, depth + 1),
-        )
-    };
-    Built::Interior {
-        bounds,
-        children: Box::new((a, b)),
-    }
-}
-
-enum Decision {
-    Leaf,
-    /// Split on `axis`: bins below the index go left.
-    Split(usize, usize),
-}
-
-fn bin_of(centroids: &Aabb, axis: usize, c: Vec3) -> usize {
-    let lo = centroids.min[axis];
-    let extent = centroids.max[axis] - lo;
-    let b = ((c[axis] - lo) / extent * BINS as f32) as usize;
-    b.min(BINS - 1)
-}
-
-/// The cheapest binned SAH split over the three axes, or `Leaf` when no
-/// split beats a leaf; `None` when all centroids coincide.
-fn sah_split(items: &[Item], bounds: &Aabb, centroids: &Aabb) -> Option<Decision> {
-    let mut best: Option<(f32, usize, usize)> = None;
-    for axis in 0..3 {
-        if centroids.extent()[axis] <= 0.0 {
-            continue;
-        }
-        let mut bin_bounds = [Aabb::EMPTY; BINS];
-        let mut bin_count = [0usize; BINS];
-        for it in items {
-            let b = bin_of(centroids, axis, it.centroid);
-            bin_bounds[b] = bin_bounds[b].union(it.bounds);
-            bin_count[b] += 1;
-        }
-        // Right-to-left sweep: cost of everything from bin i on.
-        let mut right_area = [0.0f32; BINS];
-        let mut acc = Aabb::EMPTY;
-        let mut n = 0;
-        let mut right_n = [0usize; BINS];
-        for i in (1..BINS).rev() {
-            acc = acc.union(bin_bounds[i]);
-            n += bin_count[i];
-            right_area[i] = area(&acc);
-            right_n[i] = n;
-        }
-        let mut left = Aabb::EMPTY;
-        let mut left_n = 0;
-        for i in 1..BINS {
-            left = left.union(bin_bounds[i - 1]);
-            left_n += bin_count[i - 1];
-            if left_n == 0 || right_n[i] == 0 {
-                continue;
-            }
-            let cost = area(&left) * left_n as f32 + right_area[i] * right_n[i] as f32;
-            match best {
-                Some((c, _, _)) if c <= cost => {}
-                _ => best = Some((cost, axis, i)),
+            match stack.pop() {
+                Some(next) => at = next,
+                None => return,
             }
         }
     }
-    let (cost, axis, bin) = best?;
-    let parent = area(bounds);
-    let split_cost = TRAVERSAL_COST + if parent > 0.0 { cost / parent } else { 0.0 };
-    if items.len() <= MAX_LEAF && split_cost >= items.len() as f32 {
-        Some(Decision::Leaf)
-    } else {
-        Some(Decision::Split(axis, bin))
+}
+
+/// Insertion sort by entry distance, descending (at most eight entries).
+#[inline(always)]
+fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
+    for i in 1..hits.len() {
+        let h = hits[i];
+        let mut j = i;
+        while j > 0 && hits[j - 1].1 < h.1 {
+            hits[j] = hits[j - 1];
+            j -= 1;
+        }
+        hits[j] = h;
     }
 }
 
@@ -394,34 +285,51 @@ fn area(b: &Aabb) -> f32 {
     2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
 }
 
-/// Reorders `items` so those with `left(item)` come first; returns their
-/// count.
-fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
-    let mut mid = 0;
-    for i in 0..items.len() {
-        if left(&items[i]) {
-            items.swap(i, mid);
-            mid += 1;
-        }
-    }
-    mid
+/// The traversal stack, left uninitialised (zeroing a few kilobytes per ray
+/// would cost more than most traversals). It cannot overflow: each of at
+/// most `MAX_DEPTH` levels pushes at most seven entries.
+struct Stack<T: Copy> {
+    items: [MaybeUninit<T>; STACK],
+    len: usize,
 }
 
-/// Splits at the median centroid along `axis` (by index when all
-/// centroids coincide).
-fn median_split(items: &mut [Item], axis: usize) -> usize {
-    let mid = items.len() / 2;
-    items.select_nth_unstable_by(mid, |a, b| {
-        a.centroid[axis]
-            .total_cmp(&b.centroid[axis])
-            .then(a.index.cmp(&b.index))
-    });
-    mid
+impl<T: Copy> Stack<T> {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack {
+            items: [const { MaybeUninit::uninit() }; STACK],
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, v: T) {
+        if let Some(slot) = self.items.get_mut(self.len) {
+            slot.write(v);
+            self.len += 1;
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<T> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        // SAFETY: every slot below `len` was written by `push`.
+        Some(unsafe { self.items[self.len].assume_init() })
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
+
+    const SCALAR: LeafCost = LeafCost {
+        block: 1,
+        block_cost: 1.0,
+    };
 
     fn unit_box(at: Vec3) -> Aabb {
         Aabb {
@@ -430,14 +338,57 @@ mod tests {
         }
     }
 
-    fn visited_closest(bvh: &Bvh, ray: &Ray) -> Vec<u32> {
-        let mut v = Vec::new();
-        bvh.closest(ray, f32::INFINITY, |p| {
-            v.push(p);
+    /// Records the primitives of the leaves it is shown.
+    struct Record<'a> {
+        order: &'a [u32],
+        seen: Vec<u32>,
+    }
+
+    impl Visitor for Record<'_> {
+        fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
+            let s = start as usize;
+            self.seen.extend(&self.order[s..s + count as usize]);
             f32::INFINITY
-        });
-        v.sort();
-        v
+        }
+        fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
+            self.closest::<K>(start, count);
+            false
+        }
+    }
+
+    /// (closest, any) visits, sorted, for both kernels (which must agree).
+    fn visits(bvh: &Bvh, order: &[u32], ray: &Ray) -> (Vec<u32>, Vec<u32>) {
+        let run = |f: &dyn Fn(&mut Record)| {
+            let mut r = Record {
+                order,
+                seen: Vec::new(),
+            };
+            f(&mut r);
+            r.seen.sort();
+            r.seen
+        };
+        let closest = run(&|r| bvh.closest(ray, f32::INFINITY, r));
+        let any = run(&|r| bvh.any(ray, f32::INFINITY, r));
+        assert_eq!(
+            closest,
+            run(&|r| bvh.closest_portable(ray, f32::INFINITY, r))
+        );
+        assert_eq!(any, run(&|r| bvh.any_portable(ray, f32::INFINITY, r)));
+        (closest, any)
+    }
+
+    fn leaves(bvh: &Bvh) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        let mut todo: Vec<Ref> = bvh.root.into_iter().collect();
+        while let Some(r) = todo.pop() {
+            if r & LEAF != 0 {
+                out.push(leaf_range(r));
+            } else {
+                let n = &bvh.nodes[r as usize];
+                todo.extend(&n.child[..n.valid.count_ones() as usize]);
+            }
+        }
+        out
     }
 
     #[test]
@@ -451,13 +402,17 @@ mod tests {
                 ))
             })
             .collect();
-        let bvh = Bvh::build(&boxes);
-        let mut seen = bvh.order.clone();
+        let (bvh, order) = Bvh::build(&boxes, SCALAR);
+        let mut seen = order.clone();
         seen.sort();
         assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
-        let leaves: usize = bvh.nodes.iter().map(|n| n.count as usize).sum();
-        assert_eq!(leaves, 1000);
-        assert!(bvh.nodes.iter().all(|n| n.count as usize <= MAX_LEAF));
+        let mut covered: Vec<u32> = leaves(&bvh).iter().flat_map(|&(s, c)| s..s + c).collect();
+        covered.sort();
+        assert_eq!(covered, (0..1000).collect::<Vec<u32>>());
+        assert!(leaves(&bvh).iter().all(|&(_, c)| c as usize <= MAX_LEAF));
+        // Wide nodes: far fewer than the binary tree's 999 interior ones
+        // (the lowest wide nodes hold the last few binary levels only).
+        assert!(bvh.node_count() < 500, "{}", bvh.node_count());
     }
 
     #[test]
@@ -465,29 +420,46 @@ mod tests {
         let boxes: Vec<Aabb> = (0..100)
             .map(|i| unit_box(Vec3::new(i as f32 * 2.0, 0.0, 0.0)))
             .collect();
-        let bvh = Bvh::build(&boxes);
+        let (bvh, order) = Bvh::build(&boxes, SCALAR);
         let along = Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X);
-        assert_eq!(
-            visited_closest(&bvh, &along),
-            (0..100).collect::<Vec<u32>>()
-        );
+        let all: Vec<u32> = (0..100).collect();
+        assert_eq!(visits(&bvh, &order, &along), (all.clone(), all));
+        // Leaves hold several boxes: the ones crossed are among them.
         let across = Ray::new(Vec3::new(20.0, -5.0, 0.0), Vec3::Y);
-        assert_eq!(visited_closest(&bvh, &across), vec![10]);
-        let mut any = Vec::new();
-        bvh.any(&across, f32::INFINITY, |p| {
-            any.push(p);
-            false
-        });
-        assert_eq!(any, vec![10]);
+        let (c, a) = visits(&bvh, &order, &across);
+        assert!(c.contains(&10) && c.len() <= MAX_LEAF, "{c:?}");
+        assert_eq!(c, a);
+        // Running exactly along box faces (zero direction components) does
+        // not cull: NaN slab distances are ignored.
+        let face = Ray::new(Vec3::new(20.5, -5.0, 0.5), Vec3::Y);
+        assert!(visits(&bvh, &order, &face).0.contains(&10));
         let miss = Ray::new(Vec3::new(20.0, 5.0, 0.0), Vec3::Y);
-        assert!(visited_closest(&bvh, &miss).is_empty());
+        assert_eq!(visits(&bvh, &order, &miss), (vec![], vec![]));
     }
 
     #[test]
     fn identical_centroids_still_give_bounded_leaves() {
         let boxes = vec![unit_box(Vec3::ZERO); 100];
-        let bvh = Bvh::build(&boxes);
-        assert!(bvh.nodes.iter().all(|n| n.count as usize <= MAX_LEAF));
-        assert_eq!(bvh.order.len(), 100);
+        let (bvh, order) = Bvh::build(&boxes, SCALAR);
+        assert!(leaves(&bvh).iter().all(|&(_, c)| c as usize <= MAX_LEAF));
+        assert_eq!(order.len(), 100);
+    }
+
+    #[test]
+    fn a_single_primitive_is_a_root_leaf_and_nothing_is_an_empty_tree() {
+        let (bvh, order) = Bvh::build(&[unit_box(Vec3::ZERO)], SCALAR);
+        assert_eq!((bvh.node_count(), order), (0, vec![0]));
+        let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
+        assert_eq!(visits(&bvh, &[0], &ray).0, vec![0]);
+        let (empty, order) = Bvh::build(&[Aabb::EMPTY], SCALAR);
+        assert!(empty.root.is_none() && order.is_empty());
+        assert_eq!(visits(&empty, &[], &ray).0, Vec::<u32>::new());
+    }
+
+    #[test]
+    fn leaf_references_round_trip() {
+        for (s, c) in [(0, 1), (5, 8), (MAX_PRIMITIVES - 8, 8)] {
+            assert_eq!(leaf_range(leaf_ref(s, c)), (s as u32, c as u32));
+        }
     }
 }

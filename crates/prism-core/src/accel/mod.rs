@@ -1,10 +1,16 @@
-//! Acceleration structures: the bounding volume hierarchy.
+//! Acceleration structures: an 8-wide bounding volume hierarchy.
+//!
+//! * `build`: binned SAH binary tree (parallel with rayon).
+//! * `bvh`: the binary tree collapsed into 8-wide nodes, closest-hit and
+//!   any-hit traversals.
+//! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
+//!   a portable fallback with bit-identical results).
 //!
 //! The BVH knows primitives only by index and bounds; the world decides
-//! what a primitive is and how to intersect it, so a different node layout
-//! (an 8-wide SIMD BVH) can replace `Bvh` behind its two traversals,
-//! `closest` and `any`.
+//! what a primitive is and how to intersect it (a `Visitor`).
 
+mod build;
 mod bvh;
+pub mod simd;
 
-pub use bvh::Bvh;
+pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};

@@ -34,6 +34,14 @@ pub enum Body {
 }
 
 impl Body {
+    pub fn bounds(&self) -> super::Aabb {
+        match self {
+            Body::Solid(s) => s.bounds(),
+            Body::Polygon(p) => p.bounds(),
+            Body::Csg(c) => c.bounds(),
+        }
+    }
+
     pub fn memory_bytes(&self) -> usize {
         match self {
             Body::Solid(_) => 0,

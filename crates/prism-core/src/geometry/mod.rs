@@ -31,4 +31,5 @@ pub(crate) mod world_tests;
 pub use aabb::Aabb;
 pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
 pub use ray::Ray;
+pub(crate) use triangle::intersect as intersect_triangle;
 pub use world::{SurfaceHit, World};

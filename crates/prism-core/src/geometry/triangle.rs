@@ -1,11 +1,13 @@
 //! Triangles in world space, stored compactly (SPEC 2): f32 positions
 //! shared by the triangles of one mesh placement, `u32` index triples, and
-//! per-triangle material and object index. Intersected in f32 with the
+//! per-triangle material and object index; `PackedTriangles` is the
+//! query-time layout (corner arrays in BVH order). Intersected in f32 with the
 //! Möller–Trumbore test, which accepts exactly the barycentric set
 //! `α ≥ 0, β ≥ 0, α + β ≤ 1` of the SPEC (up to rounding).
 
 use super::error::gamma;
 use super::{Aabb, SurfaceHit};
+use crate::accel::simd::{Corners8, LANES};
 use glam::{Vec2, Vec3};
 
 /// All triangles of the world. `normals` and `uvs` are empty, or one per
@@ -71,19 +73,94 @@ impl TriangleSet {
         ]
     }
 
-    #[inline]
+    pub fn bounds(&self, tri: usize) -> Aabb {
+        let [a, b, c] = self.vertices(tri);
+        Aabb::EMPTY.grow(a).grow(b).grow(c)
+    }
+}
+
+/// The triangles as the queries use them, in the BVH's leaf order: each
+/// corner's coordinates in its own array (`corners[3 * corner + axis]`), so
+/// a leaf's triangles are eight consecutive lanes of each array (padded by
+/// `LANES - 1` at the end). Vertex indices are kept only when there are
+/// vertex normals or uvs to interpolate.
+#[derive(Default)]
+pub struct PackedTriangles {
+    corners: [Vec<f32>; 9],
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    indices: Vec<[u32; 3]>,
+    pub materials: Vec<u32>,
+    pub objects: Vec<u32>,
+}
+
+impl PackedTriangles {
+    /// `set`'s triangles `order[0]`, `order[1]`, … (a BVH's leaf order).
+    pub fn new(set: TriangleSet, order: &[u32]) -> PackedTriangles {
+        let mut corners: [Vec<f32>; 9] =
+            std::array::from_fn(|_| Vec::with_capacity(order.len() + LANES - 1));
+        for &tri in order {
+            for (k, v) in set.vertices(tri as usize).iter().enumerate() {
+                for axis in 0..3 {
+                    corners[3 * k + axis].push(v[axis]);
+                }
+            }
+        }
+        for c in &mut corners {
+            c.resize(order.len() + LANES - 1, 0.0);
+        }
+        let pick = |v: &[u32]| order.iter().map(|&t| v[t as usize]).collect();
+        let attributes = !set.normals.is_empty() || !set.uvs.is_empty();
+        PackedTriangles {
+            corners,
+            indices: if attributes {
+                order.iter().map(|&t| set.indices[t as usize]).collect()
+            } else {
+                Vec::new()
+            },
+            materials: pick(&set.materials),
+            objects: pick(&set.objects),
+            normals: set.normals,
+            uvs: set.uvs,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.materials.len()
+    }
+
+    pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
+        let c = |k: usize| {
+            Vec3::new(
+                self.corners[3 * k][tri],
+                self.corners[3 * k + 1][tri],
+                self.corners[3 * k + 2][tri],
+            )
+        };
+        [c(0), c(1), c(2)]
+    }
+
+    /// The eight lanes starting at triangle `start` (lanes past the last
+    /// triangle hold padding or other triangles; callers mask them).
+    #[inline(always)]
+    pub fn lanes(&self, start: usize) -> Corners8<'_> {
+        Corners8 {
+            c: std::array::from_fn(|i| {
+                self.corners[i][start..start + LANES]
+                    .try_into()
+                    .expect("padded to whole lanes")
+            }),
+        }
+    }
+
+    #[cfg(test)]
     pub fn intersect(&self, tri: usize, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
         let [v1, v2, v3] = self.vertices(tri);
         intersect(o, d, v1, v2, v3, t_max)
     }
 
-    pub fn bounds(&self, tri: usize) -> Aabb {
-        let [a, b, c] = self.vertices(tri);
-        Aabb::EMPTY.grow(a).grow(b).grow(c)
-    }
-
     pub fn memory_bytes(&self) -> usize {
-        self.positions.capacity() * 12
+        self.corners.iter().map(|c| c.capacity() * 4).sum::<usize>()
             + self.normals.capacity() * 12
             + self.uvs.capacity() * 8
             + self.indices.capacity() * 12
@@ -95,13 +172,13 @@ impl TriangleSet {
     /// vertices (not `o + t·d`), so its error bound (pbrt-v4 6.8.4) depends
     /// on the triangle's coordinates only, not on how far the ray came.
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let idx = self.indices[tri];
         let [v1, v2, v3] = self.vertices(tri);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
         let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
         let err = gamma(7) * abs_sum;
         let ng = (v2 - v1).cross(v3 - v1).normalize_or(Vec3::Z);
+        let idx = self.indices.get(tri).copied().unwrap_or_default();
         let ns = if self.normals.is_empty() {
             ng
         } else {
@@ -188,7 +265,7 @@ mod tests {
             materials: vec![7],
             objects: vec![3],
         };
-        let hit = set.surface(0, shoot(0.5, 0.25).unwrap());
+        let hit = PackedTriangles::new(set, &[0]).surface(0, shoot(0.5, 0.25).unwrap());
         assert_eq!(hit.ng, Vec3::Z);
         assert_eq!(hit.uv, Vec2::new(0.5, 0.25));
         // 0.25·X + 0.5·ng(=Z) + 0.25·Z

@@ -5,9 +5,10 @@ use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
 use super::solid::{Crossing, WorldSurface};
-use super::triangle::{TriHit, TriangleSet};
+use super::triangle::{PackedTriangles, TriHit};
 use super::{Aabb, Ray};
-use crate::accel::Bvh;
+use crate::accel::simd::{Kernel, TriLanes};
+use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
 use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
@@ -43,10 +44,6 @@ impl SurfaceHit {
         offset_origin(self.p, self.ng, self.p_error, dir)
     }
 }
-
-/// Primitive handles: triangles first (`0..tris.len()`), then the
-/// analytic shapes.
-type Handle = u32;
 
 /// The closest hit found so far during one query.
 #[derive(Clone, Copy)]
@@ -105,10 +102,26 @@ struct Query {
     t_max: f32,
 }
 
+/// Triangles are tested eight at a time (one SIMD test per leaf).
+const TRIANGLE_LEAVES: LeafCost = LeafCost {
+    block: 8,
+    block_cost: 2.0,
+};
+
+/// Analytic shapes one at a time, each dearer than a node visit.
+const SHAPE_LEAVES: LeafCost = LeafCost {
+    block: 1,
+    block_cost: 1.0,
+};
+
 pub struct World {
-    tris: TriangleSet,
+    /// Triangles in the leaf order of `tri_bvh`.
+    tris: PackedTriangles,
+    tri_bvh: Bvh,
     shapes: Vec<Analytic>,
-    bvh: Bvh,
+    shape_bvh: Bvh,
+    /// `shape_bvh`'s leaf order: indices into `shapes`.
+    shape_order: Vec<u32>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
     bounds: Aabb,
@@ -116,23 +129,45 @@ pub struct World {
 }
 
 impl World {
-    /// Flattens `scene` at animation time `time`.
+    /// Flattens `scene` at animation time `time`. Triangles and analytic
+    /// shapes get a BVH each: triangle leaves are then runs of the packed
+    /// triangle arrays, tested eight at a time.
     pub fn build(scene: &Scene, time: f64) -> Result<World, Diagnostic> {
         let flat = flatten(scene, time)?;
-        let mut world = World {
-            tris: flat.tris,
+        if flat.tris.len() > MAX_PRIMITIVES || flat.shapes.len() > MAX_PRIMITIVES {
+            let path = scene
+                .files
+                .first()
+                .map_or("<scene>".as_ref(), |f| f.path.as_path());
+            return Err(Diagnostic::file_error(
+                path,
+                format!(
+                    "the scene has {} triangles and {} other shapes; prism's BVH holds at most {MAX_PRIMITIVES} of each",
+                    flat.tris.len(),
+                    flat.shapes.len()
+                ),
+            ));
+        }
+        let tri_bounds: Vec<Aabb> = (0..flat.tris.len()).map(|t| flat.tris.bounds(t)).collect();
+        let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.bounds()).collect();
+        let bounds = tri_bounds
+            .iter()
+            .chain(&shape_bounds)
+            .copied()
+            .fold(Aabb::EMPTY, Aabb::union);
+        let (tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
+        drop(tri_bounds);
+        let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, SHAPE_LEAVES);
+        Ok(World {
+            tris: PackedTriangles::new(flat.tris, &tri_order),
+            tri_bvh,
             shapes: flat.shapes,
+            shape_bvh,
+            shape_order,
             transmission: scene.materials.iter().map(|m| m.transmission).collect(),
-            bvh: Bvh::default(),
-            bounds: Aabb::EMPTY,
+            bounds,
             objects: flat.objects,
-        };
-        let bounds: Vec<Aabb> = (0..world.primitive_count() as Handle)
-            .map(|h| world.primitive_bounds(h))
-            .collect();
-        world.bounds = bounds.iter().copied().fold(Aabb::EMPTY, Aabb::union);
-        world.bvh = Bvh::build(&bounds);
-        Ok(world)
+        })
     }
 
     /// Objects in file order (triangles and shapes, counting those left out
@@ -141,6 +176,7 @@ impl World {
         self.objects
     }
 
+    /// Triangles that can be hit (non-finite ones are left out).
     pub fn triangle_count(&self) -> usize {
         self.tris.len()
     }
@@ -164,26 +200,15 @@ impl World {
                 .iter()
                 .map(|s| s.body.memory_bytes())
                 .sum::<usize>()
+            + self.shape_order.capacity() * 4
             + self.transmission.capacity() * 12
-            + self.bvh.memory_bytes()
+            + self.tri_bvh.memory_bytes()
+            + self.shape_bvh.memory_bytes()
     }
 
-    /// Nodes of the acceleration structure, for `prism info`.
+    /// Nodes of the acceleration structures (8-wide), for `prism info`.
     pub fn bvh_node_count(&self) -> usize {
-        self.bvh.node_count()
-    }
-
-    fn primitive_bounds(&self, h: Handle) -> Aabb {
-        let n = self.tris.len() as Handle;
-        if h < n {
-            self.tris.bounds(h as usize)
-        } else {
-            match &self.shapes[(h - n) as usize].body {
-                Body::Solid(s) => s.bounds(),
-                Body::Polygon(p) => p.bounds(),
-                Body::Csg(c) => c.bounds(),
-            }
-        }
+        self.tri_bvh.node_count() + self.shape_bvh.node_count()
     }
 
     /// Rays from far outside the world (a camera 2.7e5 units away) start
@@ -219,17 +244,44 @@ impl World {
         q
     }
 
-    fn test(&self, h: Handle, q: &Query, best: &mut Closest) {
-        let n = self.tris.len() as Handle;
+    /// Offers the hits of triangles `start..start + count` (at most eight).
+    #[inline(always)]
+    fn test_triangles<K: Kernel>(&self, start: u32, count: u32, q: &Query, best: &mut Closest) {
         let limit = best.limit(q.t_max);
-        if h < n {
-            if let Some(hit) = self.tris.intersect(h as usize, q.o, q.d, limit) {
-                let object = self.tris.objects[h as usize];
-                best.offer(hit.t, object, Found::Triangle(h, hit));
-            }
-            return;
+        let mut lanes = TriLanes::default();
+        let s = start as usize;
+        let mut mask =
+            K::triangles(&self.tris.lanes(s), q.o, q.d, limit, &mut lanes) & ((1 << count) - 1);
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let hit = TriHit {
+                t: lanes.t[i],
+                alpha: lanes.alpha[i],
+                beta: lanes.beta[i],
+            };
+            let tri = s + i;
+            best.offer(
+                hit.t,
+                self.tris.objects[tri],
+                Found::Triangle(tri as u32, hit),
+            );
         }
-        let i = h - n;
+    }
+
+    #[cfg(test)]
+    fn test_triangle(&self, tri: usize, q: &Query, best: &mut Closest) {
+        if let Some(hit) = self.tris.intersect(tri, q.o, q.d, best.limit(q.t_max)) {
+            best.offer(
+                hit.t,
+                self.tris.objects[tri],
+                Found::Triangle(tri as u32, hit),
+            );
+        }
+    }
+
+    fn test_shape(&self, i: u32, q: &Query, best: &mut Closest) {
+        let limit = best.limit(q.t_max);
         let shape = &self.shapes[i as usize];
         let (t, found) = match &shape.body {
             Body::Solid(s) => {
@@ -308,12 +360,26 @@ impl World {
     /// The closest hit with `0 < t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
-        let mut best = Closest::none(q.t_max);
-        self.bvh.closest(&Ray::new(q.o, q.d), q.t_max, |h| {
-            self.test(h, &q, &mut best);
-            best.t
-        });
-        self.finish(&q, &best)
+        let mut search = Search::new(self, &q, 0.0);
+        let shifted = Ray::new(q.o, q.d);
+        self.tri_bvh
+            .closest(&shifted, q.t_max, &mut OnTriangles(&mut search));
+        let bound = search.best.t;
+        self.shape_bvh
+            .closest(&shifted, bound, &mut OnShapes(&mut search));
+        self.finish(&q, &search.best)
+    }
+
+    /// `intersect` through the portable kernels (the AVX2 ones must agree).
+    #[cfg(test)]
+    pub(crate) fn intersect_portable(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
+        let q = self.prepare(ray, t_max);
+        let mut search = Search::new(self, &q, 0.0);
+        let shifted = Ray::new(q.o, q.d);
+        (self.tri_bvh).closest_portable(&shifted, q.t_max, &mut OnTriangles(&mut search));
+        let bound = search.best.t;
+        (self.shape_bvh).closest_portable(&shifted, bound, &mut OnShapes(&mut search));
+        self.finish(&q, &search.best)
     }
 
     /// `intersect` by testing every primitive, for checking the BVH.
@@ -321,8 +387,11 @@ impl World {
     pub(crate) fn intersect_brute_force(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
         let mut best = Closest::none(q.t_max);
-        for h in 0..self.primitive_count() as Handle {
-            self.test(h, &q, &mut best);
+        for tri in 0..self.tris.len() {
+            self.test_triangle(tri, &q, &mut best);
+        }
+        for i in 0..self.shapes.len() as u32 {
+            self.test_shape(i, &q, &mut best);
         }
         self.finish(&q, &best)
     }
@@ -332,13 +401,28 @@ impl World {
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
         let q = self.prepare(ray, t_max);
-        let mut s = Color::ONE;
-        let mut done = None;
-        self.bvh.any(&Ray::new(q.o, q.d), q.t_max, |h| {
-            done = self.attenuate(h, &q, cutoff, &mut s);
-            done.is_some()
-        });
-        done.unwrap_or(s)
+        let mut search = Search::new(self, &q, cutoff);
+        let shifted = Ray::new(q.o, q.d);
+        self.tri_bvh
+            .any(&shifted, q.t_max, &mut OnTriangles(&mut search));
+        if search.done.is_none() {
+            self.shape_bvh
+                .any(&shifted, q.t_max, &mut OnShapes(&mut search));
+        }
+        search.done.unwrap_or(search.shade)
+    }
+
+    /// `transmittance` through the portable kernels.
+    #[cfg(test)]
+    pub(crate) fn transmittance_portable(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
+        let q = self.prepare(ray, t_max);
+        let mut search = Search::new(self, &q, cutoff);
+        let shifted = Ray::new(q.o, q.d);
+        (self.tri_bvh).any_portable(&shifted, q.t_max, &mut OnTriangles(&mut search));
+        if search.done.is_none() {
+            (self.shape_bvh).any_portable(&shifted, q.t_max, &mut OnShapes(&mut search));
+        }
+        search.done.unwrap_or(search.shade)
     }
 
     /// `transmittance` by testing every primitive, for checking the BVH.
@@ -346,25 +430,27 @@ impl World {
     pub(crate) fn transmittance_brute_force(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
         let q = self.prepare(ray, t_max);
         let mut s = Color::ONE;
-        for h in 0..self.primitive_count() as Handle {
-            if let Some(done) = self.attenuate(h, &q, cutoff, &mut s) {
+        for tri in 0..self.tris.len() {
+            if self.tris.intersect(tri, q.o, q.d, q.t_max).is_some() {
+                if let Some(done) = self.cross(self.tris.materials[tri], 1, cutoff, &mut s) {
+                    return done;
+                }
+            }
+        }
+        for i in 0..self.shapes.len() as u32 {
+            if let Some(done) = self.attenuate_shape(i, &q, cutoff, &mut s) {
                 return done;
             }
         }
         s
     }
 
-    /// Multiplies `s` by the transmission of every crossing of primitive
-    /// `h` on `(0, t_max)`; `Some` when the query can stop with that answer.
-    fn attenuate(&self, h: Handle, q: &Query, cutoff: f32, s: &mut Color) -> Option<Color> {
-        let n = self.tris.len() as Handle;
-        if h < n {
-            self.tris.intersect(h as usize, q.o, q.d, q.t_max)?;
-            return self.cross(self.tris.materials[h as usize], 1, cutoff, s);
-        }
+    /// Multiplies `s` by the transmission of every crossing of shape `i`
+    /// on `(0, t_max)`; `Some` when the query can stop with that answer.
+    fn attenuate_shape(&self, i: u32, q: &Query, cutoff: f32, s: &mut Color) -> Option<Color> {
         let t_max = q.t_max as f64;
         let on_segment = |t: f64| t > 0.0 && t < t_max;
-        match &self.shapes[(h - n) as usize].body {
+        match &self.shapes[i as usize].body {
             Body::Solid(solid) => {
                 let c = solid.crossings(q.o64, q.d64);
                 let count = c.as_slice().iter().filter(|c| on_segment(c.t)).count();
@@ -407,5 +493,96 @@ impl World {
 
     pub fn bounds(&self) -> Aabb {
         self.bounds
+    }
+}
+
+/// The state of one query while the BVHs show it their leaves.
+struct Search<'a> {
+    world: &'a World,
+    q: &'a Query,
+    best: Closest,
+    /// Transmittance so far, its cutoff and, once known, the answer.
+    shade: Color,
+    cutoff: f32,
+    done: Option<Color>,
+}
+
+impl<'a> Search<'a> {
+    fn new(world: &'a World, q: &'a Query, cutoff: f32) -> Search<'a> {
+        Search {
+            world,
+            q,
+            best: Closest::none(q.t_max),
+            shade: Color::ONE,
+            cutoff,
+            done: None,
+        }
+    }
+}
+
+/// Leaves of the triangle BVH: runs of `World::tris`.
+struct OnTriangles<'s, 'a>(&'s mut Search<'a>);
+
+impl Visitor for OnTriangles<'_, '_> {
+    #[inline(always)]
+    fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
+        let s = &mut *self.0;
+        s.world.test_triangles::<K>(start, count, s.q, &mut s.best);
+        s.best.t
+    }
+
+    #[inline(always)]
+    fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
+        let s = &mut *self.0;
+        let (w, q) = (s.world, s.q);
+        let mut lanes = TriLanes::default();
+        let first = start as usize;
+        let mut mask =
+            K::triangles(&w.tris.lanes(first), q.o, q.d, q.t_max, &mut lanes) & ((1 << count) - 1);
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let material = w.tris.materials[first + i];
+            if let Some(done) = w.cross(material, 1, s.cutoff, &mut s.shade) {
+                s.done = Some(done);
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// Leaves of the shape BVH: runs of `World::shape_order`.
+struct OnShapes<'s, 'a>(&'s mut Search<'a>);
+
+impl OnShapes<'_, '_> {
+    fn shapes(&self, start: u32, count: u32) -> &[u32] {
+        let s = start as usize;
+        &self.0.world.shape_order[s..s + count as usize]
+    }
+}
+
+impl Visitor for OnShapes<'_, '_> {
+    fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
+        let s = &*self.0;
+        let mut best = s.best;
+        for &i in self.shapes(start, count) {
+            s.world.test_shape(i, s.q, &mut best);
+        }
+        self.0.best = best;
+        best.t
+    }
+
+    fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
+        let s = &*self.0;
+        let mut shade = s.shade;
+        for &i in self.shapes(start, count) {
+            if let Some(done) = s.world.attenuate_shape(i, s.q, s.cutoff, &mut shade) {
+                self.0.done = Some(done);
+                return true;
+            }
+        }
+        self.0.shade = shade;
+        false
     }
 }

@@ -643,6 +643,7 @@ fn bvh_closest_hit_equals_brute_force_on_random_scenes() {
             let fast = w.intersect(&r, t_max);
             let slow = w.intersect_brute_force(&r, t_max);
             assert_eq!(fast, slow, "seed {seed} ray {r:?}");
+            assert_eq!(w.intersect_portable(&r, t_max), fast, "portable kernels");
             hits += fast.is_some() as usize;
         }
         assert!(hits > 1000, "too few hits to mean anything: {hits}");
@@ -661,12 +662,69 @@ fn bvh_transmittance_equals_brute_force_on_random_scenes() {
             // Without a cut-off the product does not depend on the order.
             let fast = w.transmittance(&r, t_max, 0.0);
             let slow = w.transmittance_brute_force(&r, t_max, 0.0);
+            // Both kernels visit the same leaves in the same order.
+            assert_eq!(w.transmittance_portable(&r, t_max, 0.0), fast);
+            let cut = w.transmittance(&r, t_max, 0.5);
+            assert_eq!(w.transmittance_portable(&r, t_max, 0.5), cut);
             let tol = 1e-6 * slow.max_element().max(1e-30);
             assert!((fast - slow).abs().max_element() <= tol, "{fast} vs {slow}");
             partial += (fast != Color::ZERO && fast != Color::ONE) as usize;
         }
         assert!(partial > 50, "too few translucent crossings: {partial}");
     }
+}
+
+/// A closed mesh shot through its vertices and edges and along the axes
+/// (zero direction components, rays in box faces): the SIMD and portable
+/// kernels and brute force all report the same hit, bit for bit.
+#[test]
+fn mesh_edges_vertices_and_axis_rays_agree_with_brute_force() {
+    let mut s = scene_with(vec![]);
+    let mut verts = icosphere(DVec3::ZERO, 1.0, 3);
+    // An axis-aligned quad: its BVH boxes are flat.
+    verts.extend([
+        [-2.0, -2.0, 1.5],
+        [2.0, -2.0, 1.5],
+        [2.0, 2.0, 1.5],
+        [-2.0, -2.0, 1.5],
+        [2.0, 2.0, 1.5],
+        [-2.0, 2.0, 1.5],
+    ]);
+    s.root = triangles(&mut s, &verts, 0);
+    let w = World::build(&s, 0.0).unwrap();
+    let mut rng = Rng::new(11);
+    let mut rays = Vec::new();
+    for v in verts.chunks(3).take(200) {
+        let a = Vec3::from(v[0]);
+        let b = Vec3::from(v[1]);
+        let o = rng.vec(-4.0, 4.0).as_vec3();
+        for target in [a, 0.5 * (a + b), b] {
+            rays.push(Ray::new(o, (target - o).normalize()));
+        }
+    }
+    for x in -8..=8 {
+        for y in -8..=8 {
+            let p = Vec3::new(x as f32 * 0.25, y as f32 * 0.25, 0.0);
+            for (o, d) in [
+                (Vec3::Z, Vec3::NEG_Z),
+                (Vec3::X, Vec3::NEG_X),
+                (Vec3::Y, Vec3::NEG_Y),
+            ] {
+                rays.push(Ray::new(p + 5.0 * o, d));
+                rays.push(Ray::new(Vec3::new(p.x, p.y, 1.5) + o, d));
+            }
+        }
+    }
+    let mut hits = 0;
+    for r in &rays {
+        let fast = w.intersect(r, f32::INFINITY);
+        assert_eq!(fast, w.intersect_brute_force(r, f32::INFINITY), "{r:?}");
+        assert_eq!(fast, w.intersect_portable(r, f32::INFINITY), "{r:?}");
+        let t = w.transmittance(r, 100.0, 0.0);
+        assert_eq!(t, w.transmittance_brute_force(r, 100.0, 0.0), "{r:?}");
+        hits += fast.is_some() as usize;
+    }
+    assert!(hits > rays.len() / 2, "{hits} of {}", rays.len());
 }
 
 /// Positions of an icosphere (convex polyhedron) of `radius` about `c`,

@@ -1,0 +1,276 @@
+//! The two inner loops of every query, eight lanes at a time: the slab test
+//! of a node's eight child boxes and the Möller–Trumbore test of a leaf's
+//! (up to) eight triangles. `Portable` is plain Rust; `Avx2` uses
+//! `std::arch` and is chosen at run time. Both perform the same IEEE
+//! operations in the same order (no fused multiply-add), so they return
+//! bit-identical results, and the triangle test is bit-identical to the
+//! scalar `geometry::triangle::intersect`.
+
+use crate::geometry::intersect_triangle;
+use glam::Vec3;
+
+pub const LANES: usize = 8;
+
+/// Eight boxes, structure of arrays: `b[2 * axis]` holds the minima on
+/// `axis`, `b[2 * axis + 1]` the maxima.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct Boxes8 {
+    pub b: [[f32; LANES]; 6],
+}
+
+/// A ray prepared for box tests: per axis, which of the two planes it
+/// meets first (by the sign of its direction).
+pub struct RayBoxes {
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+}
+
+impl RayBoxes {
+    pub fn new(origin: Vec3, dir: Vec3) -> RayBoxes {
+        let inv_dir = dir.recip().to_array();
+        let near = [0, 1, 2].map(|a| 2 * a + inv_dir[a].is_sign_negative() as usize);
+        RayBoxes {
+            origin: origin.to_array(),
+            inv_dir,
+            near,
+            far: near.map(|n| n ^ 1),
+        }
+    }
+}
+
+/// Widens the far slab distance by 2γ(3) (pbrt-v4 6.8.2) so rounding never
+/// culls a box the ray touches.
+pub const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Eight triangles by their corners, structure of arrays:
+/// `c[3 * corner + axis]`.
+pub struct Corners8<'a> {
+    pub c: [&'a [f32; LANES]; 9],
+}
+
+/// The lanes of a triangle test: distance and barycentric weights of the
+/// second and third corners.
+#[derive(Default)]
+pub struct TriLanes {
+    pub t: [f32; LANES],
+    pub alpha: [f32; LANES],
+    pub beta: [f32; LANES],
+}
+
+pub trait Kernel {
+    /// Bit `i` set when the ray meets box `i` on `[0, t_max]`; `near[i]`
+    /// is where it enters (only meaningful for set bits). An axis whose
+    /// distances are NaN (the ray runs in a box face) does not cull.
+    fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32;
+
+    /// Bit `i` set when the ray `o + t·d` hits triangle `i` at
+    /// `0 < t < t_max` (edges included); the hit's values are in `out`.
+    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32;
+}
+
+/// `max` that ignores a NaN candidate (as `_mm256_max_ps(c, acc)` does).
+#[inline(always)]
+fn max_keep(candidate: f32, acc: f32) -> f32 {
+    if candidate > acc {
+        candidate
+    } else {
+        acc
+    }
+}
+
+#[inline(always)]
+fn min_keep(candidate: f32, acc: f32) -> f32 {
+    if candidate < acc {
+        candidate
+    } else {
+        acc
+    }
+}
+
+pub struct Portable;
+
+impl Kernel for Portable {
+    #[inline(always)]
+    fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        let mut mask = 0;
+        for (i, near) in near.iter_mut().enumerate() {
+            let mut t_near = 0.0f32;
+            let mut t_far = t_max;
+            for a in 0..3 {
+                let n = (boxes.b[ray.near[a]][i] - ray.origin[a]) * ray.inv_dir[a];
+                let f = (boxes.b[ray.far[a]][i] - ray.origin[a]) * ray.inv_dir[a];
+                t_near = max_keep(n, t_near);
+                t_far = min_keep(f, t_far);
+            }
+            *near = t_near;
+            mask |= ((t_near <= t_far * FAR_SCALE) as u32) << i;
+        }
+        mask
+    }
+
+    #[inline(always)]
+    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+        let mut mask = 0;
+        for i in 0..LANES {
+            let c =
+                |k: usize| Vec3::new(tris.c[3 * k][i], tris.c[3 * k + 1][i], tris.c[3 * k + 2][i]);
+            if let Some(hit) = intersect_triangle(o, d, c(0), c(1), c(2), t_max) {
+                out.t[i] = hit.t;
+                out.alpha[i] = hit.alpha;
+                out.beta[i] = hit.beta;
+                mask |= 1 << i;
+            }
+        }
+        mask
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use avx2::Avx2;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Boxes8, Corners8, Kernel, RayBoxes, TriLanes, FAR_SCALE, LANES};
+    use glam::Vec3;
+    use std::arch::x86_64::*;
+
+    /// Only used inside functions compiled with `avx2,fma` enabled, after
+    /// `is_x86_feature_detected!` said so (see `Bvh::closest`).
+    pub struct Avx2;
+
+    #[inline(always)]
+    unsafe fn load(a: &[f32; LANES]) -> __m256 {
+        _mm256_loadu_ps(a.as_ptr())
+    }
+
+    /// `a × b` per lane, in `Vec3::cross` order.
+    #[inline(always)]
+    unsafe fn cross(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+        [
+            _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(b[1], a[2])),
+            _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(b[2], a[0])),
+            _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(b[0], a[1])),
+        ]
+    }
+
+    /// `a · b` per lane, in `Vec3::dot` order.
+    #[inline(always)]
+    unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+            _mm256_mul_ps(a[2], b[2]),
+        )
+    }
+
+    #[inline(always)]
+    unsafe fn sub(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+        [
+            _mm256_sub_ps(a[0], b[0]),
+            _mm256_sub_ps(a[1], b[1]),
+            _mm256_sub_ps(a[2], b[2]),
+        ]
+    }
+
+    #[inline(always)]
+    unsafe fn splat(v: Vec3) -> [__m256; 3] {
+        [
+            _mm256_set1_ps(v.x),
+            _mm256_set1_ps(v.y),
+            _mm256_set1_ps(v.z),
+        ]
+    }
+
+    impl Kernel for Avx2 {
+        #[inline(always)]
+        fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+            // SAFETY: only reached from `avx2,fma` functions entered after
+            // run-time detection; the loads read whole `[f32; 8]` arrays.
+            unsafe {
+                let mut t_near = _mm256_setzero_ps();
+                let mut t_far = _mm256_set1_ps(t_max);
+                for a in 0..3 {
+                    let o = _mm256_set1_ps(ray.origin[a]);
+                    let inv = _mm256_set1_ps(ray.inv_dir[a]);
+                    let n = _mm256_mul_ps(_mm256_sub_ps(load(&boxes.b[ray.near[a]]), o), inv);
+                    let f = _mm256_mul_ps(_mm256_sub_ps(load(&boxes.b[ray.far[a]]), o), inv);
+                    // max_ps/min_ps return the second operand when either
+                    // is NaN: a NaN candidate leaves the accumulator.
+                    t_near = _mm256_max_ps(n, t_near);
+                    t_far = _mm256_min_ps(f, t_far);
+                }
+                _mm256_storeu_ps(near.as_mut_ptr(), t_near);
+                let far = _mm256_mul_ps(t_far, _mm256_set1_ps(FAR_SCALE));
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, far)) as u32
+            }
+        }
+
+        #[inline(always)]
+        fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+            // SAFETY: as in `boxes`.
+            unsafe {
+                let corner = |k: usize| {
+                    [
+                        load(tris.c[3 * k]),
+                        load(tris.c[3 * k + 1]),
+                        load(tris.c[3 * k + 2]),
+                    ]
+                };
+                let v1 = corner(0);
+                let e1 = sub(corner(1), v1);
+                let e2 = sub(corner(2), v1);
+                let d = splat(d);
+                let pv = cross(d, e2);
+                let det = dot(e1, pv);
+                let zero = _mm256_setzero_ps();
+                let one = _mm256_set1_ps(1.0);
+                let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
+                // det != 0 and finite (NaN fails both ordered compares).
+                let mut ok = _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
+                );
+                let inv = _mm256_div_ps(one, det);
+                let s = sub(splat(o), v1);
+                let alpha = _mm256_mul_ps(dot(s, pv), inv);
+                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
+                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
+                let q = cross(s, e1);
+                let beta = _mm256_mul_ps(dot(d, q), inv);
+                // Rejected when beta < 0 or alpha + beta > 1 (a NaN beta
+                // is not rejected here, as in the scalar test).
+                let reject = _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
+                );
+                ok = _mm256_andnot_ps(reject, ok);
+                let t = _mm256_mul_ps(dot(e2, q), inv);
+                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
+                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(t_max)));
+                let mask = _mm256_movemask_ps(ok) as u32;
+                if mask != 0 {
+                    _mm256_storeu_ps(out.t.as_mut_ptr(), t);
+                    _mm256_storeu_ps(out.alpha.as_mut_ptr(), alpha);
+                    _mm256_storeu_ps(out.beta.as_mut_ptr(), beta);
+                }
+                mask
+            }
+        }
+    }
+}
+
+/// Whether the AVX2 kernels can run here (checked once, then cached by
+/// `std`).
+#[inline]
+pub fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
