@@ -3,7 +3,8 @@
 //! ranges of the primitive order the build leaves behind.
 
 use crate::geometry::Aabb;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
 
 const BINS: usize = 16;
 /// Leaves never hold more primitives than this, so a leaf fits one 8-lane
@@ -54,12 +55,75 @@ impl Built {
     }
 }
 
-/// A primitive during the build: its index, bounds and centroid.
+/// A primitive during the build, 32 bytes of SIMD vectors: its box, with
+/// its index in the `w` lane of `min` (as bits; indices stay far below the
+/// NaN patterns) and zero in `max.w`. `min + max` is twice the centroid.
 #[derive(Clone, Copy)]
 struct Item {
-    index: u32,
-    bounds: Aabb,
-    centroid: Vec3,
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Item {
+    fn index(&self) -> u32 {
+        self.min.w.to_bits()
+    }
+
+    fn centroid2(&self) -> Vec4 {
+        self.min + self.max
+    }
+}
+
+/// A box during the build (the `w` lanes are meaningless).
+#[derive(Clone, Copy)]
+struct Box4 {
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Box4 {
+    const EMPTY: Box4 = Box4 {
+        min: Vec4::splat(f32::INFINITY),
+        max: Vec4::splat(f32::NEG_INFINITY),
+    };
+
+    #[inline]
+    fn union(self, o: Box4) -> Box4 {
+        Box4 {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    #[inline]
+    fn grow(self, p: Vec4) -> Box4 {
+        Box4 {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
+    fn of(it: &Item) -> Box4 {
+        Box4 {
+            min: it.min,
+            max: it.max,
+        }
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb {
+            min: self.min.truncate(),
+            max: self.max.truncate(),
+        }
+    }
+
+    fn area(&self) -> f32 {
+        let e = (self.max - self.min).truncate();
+        if e.min_element() < 0.0 {
+            return 0.0;
+        }
+        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    }
 }
 
 /// The binary tree over `bounds[i]` for primitive `i` and the primitive
@@ -67,71 +131,117 @@ struct Item {
 /// can never be hit). `None` when nothing is left.
 pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)> {
     let mut items: Vec<Item> = bounds
-        .iter()
+        .par_iter()
         .enumerate()
         .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
         .map(|(i, b)| Item {
-            index: i as u32,
-            bounds: *b,
-            centroid: b.center(),
+            min: b.min.extend(f32::from_bits(i as u32)),
+            max: b.max.extend(0.0),
         })
         .collect();
     if items.is_empty() {
         return None;
     }
-    let root = build_range(&mut items, 0, 0, cost);
-    Some((root, items.iter().map(|it| it.index).collect()))
+    let (bounds, centroids) = bounds_of(&items);
+    let root = build_range(
+        &mut items,
+        Range {
+            start: 0,
+            depth: 0,
+            bounds,
+            centroids,
+        },
+        cost,
+    );
+    Some((root, items.iter().map(Item::index).collect()))
 }
 
-fn build_range(items: &mut [Item], start: usize, depth: usize, cost: LeafCost) -> Built {
-    let bounds = items.iter().fold(Aabb::EMPTY, |b, it| b.union(it.bounds));
-    let count = items.len();
-    if count == 1 {
-        return Built::Leaf {
-            bounds,
-            start,
-            count,
-        };
+/// The items' box and the box of their (doubled) centroids, in parallel
+/// for large ranges.
+fn bounds_of(items: &[Item]) -> (Box4, Box4) {
+    let fold = |items: &[Item]| {
+        items.iter().fold((Box4::EMPTY, Box4::EMPTY), |(b, c), it| {
+            (b.union(Box4::of(it)), c.grow(it.centroid2()))
+        })
+    };
+    if items.len() < PARALLEL_BINNING {
+        return fold(items);
     }
-    let centroids = items.iter().fold(Aabb::EMPTY, |b, it| b.grow(it.centroid));
-    let split = if depth < SAH_DEPTH {
-        sah_split(items, &bounds, &centroids, cost)
+    items.par_chunks(PARALLEL_BINNING / 2).map(fold).reduce(
+        || (Box4::EMPTY, Box4::EMPTY),
+        |a, b| (a.0.union(b.0), a.1.union(b.1)),
+    )
+}
+
+/// Ranges at least this long are bounded and binned in parallel chunks.
+const PARALLEL_BINNING: usize = 1 << 15;
+
+/// Where a subtree's items sit and what they span.
+struct Range {
+    start: usize,
+    depth: usize,
+    bounds: Box4,
+    /// Box of the doubled centroids.
+    centroids: Box4,
+}
+
+fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
+    let count = items.len();
+    let leaf = Built::Leaf {
+        bounds: r.bounds.aabb(),
+        start: r.start,
+        count,
+    };
+    if count == 1 {
+        return leaf;
+    }
+    let binning = Binning::new(&r.centroids);
+    let split = if r.depth < SAH_DEPTH {
+        sah_split(items, &r.bounds, &binning, cost)
     } else {
         None
     };
-    let widest = centroids.extent().max_position();
-    let leaf = Built::Leaf {
-        bounds,
-        start,
-        count,
-    };
-    let mid = match split {
+    let widest = (r.centroids.max - r.centroids.min)
+        .truncate()
+        .max_position();
+    let sides = match split {
         Some(Decision::Leaf) => return leaf,
         Some(Decision::Split(axis, bin)) => {
-            let mid = partition(items, |it| bin_of(&centroids, axis, it.centroid) < bin);
+            let (mid, sides) = partition(items, |it| binning.bin(it.centroid2(), axis) < bin);
             if mid == 0 || mid == count {
                 median_split(items, widest)
             } else {
-                mid
+                (mid, sides)
             }
         }
         None if count <= MAX_LEAF => return leaf,
         None => median_split(items, widest),
     };
+    let (mid, [(lb, lc), (rb, rc)]) = sides;
     let (left, right) = items.split_at_mut(mid);
+    let depth = r.depth + 1;
+    let lr = Range {
+        start: r.start,
+        depth,
+        bounds: lb,
+        centroids: lc,
+    };
+    let rr = Range {
+        start: r.start + mid,
+        depth,
+        bounds: rb,
+        centroids: rc,
+    };
     let (a, b) = if count >= PARALLEL_THRESHOLD {
         rayon::join(
-            || build_range(left, start, depth + 1, cost),
-            || build_range(right, start + mid, depth + 1, cost),
+            || build_range(left, lr, cost),
+            || build_range(right, rr, cost),
         )
     } else {
-        (
-            build_range(left, start, depth + 1, cost),
-            build_range(right, start + mid, depth + 1, cost),
-        )
+        (build_range(left, lr, cost), build_range(right, rr, cost))
     };
     Built::Interior {
-        bounds,
+        bounds: r.bounds.aabb(),
         children: Box::new((a, b)),
     }
 }
@@ -142,48 +252,119 @@ enum Decision {
     Split(usize, usize),
 }
 
-fn bin_of(centroids: &Aabb, axis: usize, c: Vec3) -> usize {
-    let lo = centroids.min[axis];
-    let extent = centroids.max[axis] - lo;
-    let b = ((c[axis] - lo) / extent * BINS as f32) as usize;
-    b.min(BINS - 1)
+/// Centroid to bin along each axis: a multiplication by a precomputed
+/// scale (zero on axes where all centroids coincide).
+struct Binning {
+    lo: Vec4,
+    scale: Vec4,
 }
 
-/// The cheapest binned SAH split over the three axes, or `Leaf` when no
-/// split beats a leaf; `None` when all centroids coincide.
-fn sah_split(items: &[Item], bounds: &Aabb, centroids: &Aabb, leaf: LeafCost) -> Option<Decision> {
-    let mut best: Option<(f32, usize, usize)> = None;
-    for axis in 0..3 {
-        if centroids.extent()[axis] <= 0.0 {
-            continue;
+impl Binning {
+    fn new(centroids: &Box4) -> Binning {
+        let e = (centroids.max - centroids.min).truncate();
+        let scale = Vec3::select(e.cmpgt(Vec3::ZERO), BINS as f32 / e, Vec3::ZERO);
+        Binning {
+            lo: centroids.min,
+            scale: scale.extend(0.0),
         }
-        let mut bin_bounds = [Aabb::EMPTY; BINS];
-        let mut bin_count = [0usize; BINS];
-        for it in items {
-            let b = bin_of(centroids, axis, it.centroid);
-            bin_bounds[b] = bin_bounds[b].union(it.bounds);
-            bin_count[b] += 1;
+    }
+
+    #[inline]
+    fn bins(&self, c: Vec4) -> [usize; 3] {
+        let b = ((c - self.lo) * self.scale).to_array();
+        // SAFETY: `c >= lo` lane by lane (`lo` is the minimum over all
+        // centroids), the scale is finite and at most BINS / extent, so
+        // every lane is finite and in [0, BINS] (plus rounding).
+        [0, 1, 2].map(|a| unsafe { b[a].to_int_unchecked::<u32>() }.min(BINS as u32 - 1) as usize)
+    }
+
+    #[inline]
+    fn bin(&self, c: Vec4, axis: usize) -> usize {
+        (((c[axis] - self.lo[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Box4,
+    count: usize,
+}
+
+type Bins = [[Bin; BINS]; 3];
+
+fn bin_items(items: &[Item], binning: &Binning) -> Bins {
+    let empty = Bin {
+        bounds: Box4::EMPTY,
+        count: 0,
+    };
+    // Two sets of bins for alternate items: consecutive items often land
+    // in the same bin, and one set would chain every update through memory.
+    let mut bins = [[[empty; BINS]; 3]; 2];
+    let mut add = |set: usize, it: &Item| {
+        let b = binning.bins(it.centroid2());
+        for (axis, axis_bins) in bins[set].iter_mut().enumerate() {
+            let bin = &mut axis_bins[b[axis]];
+            bin.bounds = bin.bounds.union(Box4::of(it));
+            bin.count += 1;
+        }
+    };
+    let mut pairs = items.chunks_exact(2);
+    for pair in &mut pairs {
+        add(0, &pair[0]);
+        add(1, &pair[1]);
+    }
+    if let [last] = pairs.remainder() {
+        add(0, last);
+    }
+    let [a, b] = bins;
+    merge_bins(a, b)
+}
+
+fn merge_bins(mut a: Bins, b: Bins) -> Bins {
+    for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
+        a.bounds = a.bounds.union(b.bounds);
+        a.count += b.count;
+    }
+    a
+}
+
+/// The cheapest binned SAH split over the three axes (binned in one pass
+/// over the items), or `Leaf` when no split beats a leaf; `None` when all
+/// centroids coincide.
+fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -> Option<Decision> {
+    let bins = if items.len() < PARALLEL_BINNING {
+        bin_items(items, binning)
+    } else {
+        items
+            .par_chunks(PARALLEL_BINNING / 2)
+            .map(|chunk| bin_items(chunk, binning))
+            .reduce_with(merge_bins)?
+    };
+    let mut best: Option<(f32, usize, usize)> = None;
+    for (axis, bins) in bins.iter().enumerate() {
+        if binning.scale[axis] == 0.0 {
+            continue;
         }
         // Right-to-left sweep: cost of everything from bin i on.
         let mut right_area = [0.0f32; BINS];
-        let mut acc = Aabb::EMPTY;
+        let mut acc = Box4::EMPTY;
         let mut n = 0;
         let mut right_n = [0usize; BINS];
         for i in (1..BINS).rev() {
-            acc = acc.union(bin_bounds[i]);
-            n += bin_count[i];
-            right_area[i] = area(&acc);
+            acc = acc.union(bins[i].bounds);
+            n += bins[i].count;
+            right_area[i] = acc.area();
             right_n[i] = n;
         }
-        let mut left = Aabb::EMPTY;
+        let mut left = Box4::EMPTY;
         let mut left_n = 0;
         for i in 1..BINS {
-            left = left.union(bin_bounds[i - 1]);
-            left_n += bin_count[i - 1];
+            left = left.union(bins[i - 1].bounds);
+            left_n += bins[i - 1].count;
             if left_n == 0 || right_n[i] == 0 {
                 continue;
             }
-            let cost = area(&left) * leaf.of(left_n) + right_area[i] * leaf.of(right_n[i]);
+            let cost = left.area() * leaf.of(left_n) + right_area[i] * leaf.of(right_n[i]);
             match best {
                 Some((c, _, _)) if c <= cost => {}
                 _ => best = Some((cost, axis, i)),
@@ -191,7 +372,7 @@ fn sah_split(items: &[Item], bounds: &Aabb, centroids: &Aabb, leaf: LeafCost) ->
         }
     }
     let (cost, axis, bin) = best?;
-    let parent = area(bounds);
+    let parent = bounds.area();
     let split_cost = TRAVERSAL_COST + if parent > 0.0 { cost / parent } else { 0.0 };
     if items.len() <= MAX_LEAF && split_cost >= leaf.of(items.len()) {
         Some(Decision::Leaf)
@@ -200,35 +381,37 @@ fn sah_split(items: &[Item], bounds: &Aabb, centroids: &Aabb, leaf: LeafCost) ->
     }
 }
 
-fn area(b: &Aabb) -> f32 {
-    if b.is_empty() {
-        return 0.0;
-    }
-    let e = b.extent();
-    2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
-}
+/// The split point and each side's (bounds, centroid bounds).
+type Sides = (usize, [(Box4, Box4); 2]);
 
-/// Reorders `items` so those with `left(item)` come first; returns their
-/// count.
-fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
+/// Reorders `items` so those with `left(item)` come first, bounding both
+/// sides on the way.
+fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> Sides {
+    let mut sides = [(Box4::EMPTY, Box4::EMPTY); 2];
     let mut mid = 0;
     for i in 0..items.len() {
-        if left(&items[i]) {
+        let it = items[i];
+        let goes_left = left(&it);
+        let side = &mut sides[!goes_left as usize];
+        side.0 = side.0.union(Box4::of(&it));
+        side.1 = side.1.grow(it.centroid2());
+        if goes_left {
             items.swap(i, mid);
             mid += 1;
         }
     }
-    mid
+    (mid, sides)
 }
 
 /// Splits at the median centroid along `axis` (by index when all
 /// centroids coincide).
-fn median_split(items: &mut [Item], axis: usize) -> usize {
+fn median_split(items: &mut [Item], axis: usize) -> Sides {
     let mid = items.len() / 2;
     items.select_nth_unstable_by(mid, |a, b| {
-        a.centroid[axis]
-            .total_cmp(&b.centroid[axis])
-            .then(a.index.cmp(&b.index))
+        a.centroid2()[axis]
+            .total_cmp(&b.centroid2()[axis])
+            .then(a.index().cmp(&b.index()))
     });
-    mid
+    let (l, r) = items.split_at(mid);
+    (mid, [bounds_of(l), bounds_of(r)])
 }

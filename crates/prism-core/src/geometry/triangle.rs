@@ -9,6 +9,7 @@ use super::error::gamma;
 use super::{Aabb, SurfaceHit};
 use crate::accel::simd::{Corners8, LANES};
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 /// All triangles of the world. `normals` and `uvs` are empty, or one per
 /// position (a zero normal means "use the face normal").
@@ -97,18 +98,17 @@ pub struct PackedTriangles {
 impl PackedTriangles {
     /// `set`'s triangles `order[0]`, `order[1]`, … (a BVH's leaf order).
     pub fn new(set: TriangleSet, order: &[u32]) -> PackedTriangles {
-        let mut corners: [Vec<f32>; 9] =
-            std::array::from_fn(|_| Vec::with_capacity(order.len() + LANES - 1));
-        for &tri in order {
-            for (k, v) in set.vertices(tri as usize).iter().enumerate() {
-                for axis in 0..3 {
-                    corners[3 * k + axis].push(v[axis]);
-                }
-            }
-        }
-        for c in &mut corners {
+        // One array per (corner, axis), filled in parallel.
+        let mut corners: [Vec<f32>; 9] = std::array::from_fn(|_| Vec::new());
+        corners.par_iter_mut().enumerate().for_each(|(i, c)| {
+            let (k, axis) = (i / 3, i % 3);
+            c.reserve_exact(order.len() + LANES - 1);
+            c.extend(order.iter().map(|&t| {
+                let v = set.indices[t as usize][k];
+                set.positions[v as usize][axis]
+            }));
             c.resize(order.len() + LANES - 1, 0.0);
-        }
+        });
         let pick = |v: &[u32]| order.iter().map(|&t| v[t as usize]).collect();
         let attributes = !set.normals.is_empty() || !set.uvs.is_empty();
         PackedTriangles {

@@ -12,6 +12,7 @@ use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
 use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
+use rayon::prelude::*;
 
 /// What the renderer needs to know about the closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -148,13 +149,16 @@ impl World {
                 ),
             ));
         }
-        let tri_bounds: Vec<Aabb> = (0..flat.tris.len()).map(|t| flat.tris.bounds(t)).collect();
+        let tri_bounds: Vec<Aabb> = (0..flat.tris.len())
+            .into_par_iter()
+            .map(|t| flat.tris.bounds(t))
+            .collect();
         let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.bounds()).collect();
         let bounds = tri_bounds
-            .iter()
+            .par_iter()
             .chain(&shape_bounds)
             .copied()
-            .fold(Aabb::EMPTY, Aabb::union);
+            .reduce(|| Aabb::EMPTY, Aabb::union);
         let (tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
         drop(tri_bounds);
         let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, SHAPE_LEAVES);
