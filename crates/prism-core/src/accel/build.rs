@@ -35,15 +35,23 @@ impl LeafCost {
     }
 }
 
+/// Children of the wide nodes the binary tree is collapsed into.
+pub const WIDTH: usize = 8;
+
 pub enum Built {
     Leaf {
         bounds: Aabb,
         start: usize,
         count: usize,
+        cost: f32,
     },
     Interior {
         bounds: Aabb,
         children: Box<(Built, Built)>,
+        /// `slots[k - 1]`: the least SAH cost of this subtree given as at
+        /// most `k` children of a wide node (itself as one wide node, or
+        /// its parts spread over the slots), see `Built::spread`.
+        slots: [f32; WIDTH],
     },
 }
 
@@ -53,6 +61,71 @@ impl Built {
             Built::Leaf { bounds, .. } | Built::Interior { bounds, .. } => *bounds,
         }
     }
+
+    /// Least cost of the subtree in at most `k` slots (`1..=WIDTH`).
+    fn cost_in(&self, k: usize) -> f32 {
+        match self {
+            Built::Leaf { cost, .. } => *cost,
+            Built::Interior { slots, .. } => slots[k - 1],
+        }
+    }
+
+    fn interior(bounds: Box4, a: Built, b: Built) -> Built {
+        let mut slots = [0.0; WIDTH];
+        // As one wide node: a visit, plus its children spread over WIDTH
+        // slots.
+        let own = bounds.area() * TRAVERSAL_COST + best_split(&a, &b, WIDTH).1;
+        slots[0] = own;
+        for k in 2..=WIDTH {
+            slots[k - 1] = own.min(best_split(&a, &b, k).1);
+        }
+        Built::Interior {
+            bounds: bounds.aabb(),
+            children: Box::new((a, b)),
+            slots,
+        }
+    }
+
+    /// The subtree's parts to place in at most `k` slots of a wide node
+    /// (cheapest choice, by the costs computed during the build): either
+    /// itself, or its two children's parts in `j` and `k - j` slots.
+    pub fn spread<'a>(&'a self, k: usize, out: &mut Vec<&'a Built>) {
+        match self {
+            Built::Interior {
+                children, slots, ..
+            } if k >= 2 && slots[k - 1] < slots[0] => {
+                let (j, _) = best_split(&children.0, &children.1, k);
+                children.0.spread(j, out);
+                children.1.spread(k - j, out);
+            }
+            _ => out.push(self),
+        }
+    }
+
+    /// The parts of an interior node's children, which become the
+    /// children of its wide node.
+    pub fn wide_children(&self) -> Vec<&Built> {
+        let mut out = Vec::with_capacity(WIDTH);
+        if let Built::Interior { children, .. } = self {
+            let (j, _) = best_split(&children.0, &children.1, WIDTH);
+            children.0.spread(j, &mut out);
+            children.1.spread(WIDTH - j, &mut out);
+        }
+        out
+    }
+}
+
+/// The cheapest way to give `a` and `b` together `k >= 2` slots: (slots
+/// for `a`, cost).
+fn best_split(a: &Built, b: &Built, k: usize) -> (usize, f32) {
+    let mut best = (1, a.cost_in(1) + b.cost_in(k - 1));
+    for j in 2..k {
+        let c = a.cost_in(j) + b.cost_in(k - j);
+        if c < best.1 {
+            best = (j, c);
+        }
+    }
+    best
 }
 
 /// A primitive during the build, 32 bytes of SIMD vectors: its box, with
@@ -191,6 +264,7 @@ fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
         bounds: r.bounds.aabb(),
         start: r.start,
         count,
+        cost: r.bounds.area() * cost.of(count),
     };
     if count == 1 {
         return leaf;
@@ -240,10 +314,7 @@ fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
     } else {
         (build_range(left, lr, cost), build_range(right, rr, cost))
     };
-    Built::Interior {
-        bounds: r.bounds.aabb(),
-        children: Box::new((a, b)),
-    }
+    Built::interior(r.bounds, a, b)
 }
 
 enum Decision {

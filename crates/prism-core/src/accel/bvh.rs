@@ -1,5 +1,5 @@
-//! The 8-wide BVH: the binary SAH tree collapsed (largest child first)
-//! into nodes of up to eight children whose boxes are stored as arrays, so
+//! The 8-wide BVH: the binary SAH tree collapsed into nodes of up to
+//! eight children (spread by least SAH cost, computed during the build) whose boxes are stored as arrays, so
 //! one SIMD slab test covers all of them. Leaves are ranges (at most
 //! `MAX_LEAF` long) of the primitive order the build returns; what a
 //! primitive is stays with the caller's `Visitor`.
@@ -39,6 +39,7 @@ struct Node {
 }
 
 const _: () = assert!(std::mem::size_of::<Node>() == 256);
+const _: () = assert!(super::build::WIDTH == LANES);
 
 /// What a query does with the primitives of a leaf: `order[start..start +
 /// count]` of the order `Bvh::build` returned. `K` is the SIMD kernel the
@@ -79,28 +80,10 @@ impl Bvh {
 
     /// Emits `node` (and below) as wide nodes; returns its reference.
     fn collapse(&mut self, node: &Built) -> Ref {
-        let Built::Interior { children, .. } = node else {
-            let Built::Leaf { start, count, .. } = node else {
-                unreachable!()
-            };
+        if let Built::Leaf { start, count, .. } = node {
             return leaf_ref(*start, *count);
-        };
-        // Open the largest interior child until there are eight.
-        let mut kids: Vec<&Built> = vec![&children.0, &children.1];
-        while kids.len() < LANES {
-            let widest = kids
-                .iter()
-                .enumerate()
-                .filter(|(_, k)| matches!(k, Built::Interior { .. }))
-                .max_by(|a, b| area(&a.1.bounds()).total_cmp(&area(&b.1.bounds())))
-                .map(|(i, _)| i);
-            let Some(i) = widest else { break };
-            let Built::Interior { children, .. } = kids[i] else {
-                unreachable!()
-            };
-            kids[i] = &children.0;
-            kids.push(&children.1);
         }
+        let kids = node.wide_children();
         let here = self.nodes.len();
         let empty = Aabb::EMPTY;
         let mut boxes = Boxes8 {
@@ -184,7 +167,7 @@ impl Bvh {
     #[inline(always)]
     fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = RayBoxes::new(ray.origin, ray.dir);
+        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut bound = t_max;
         let mut stack = Stack::<(Ref, f32)>::new();
         loop {
@@ -202,6 +185,18 @@ impl Bvh {
                         at = node.child[first];
                         continue;
                     }
+                    let second = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        // Two (the common case): the farther one waits.
+                        let (a, b) = (node.child[first], node.child[second]);
+                        let (ta, tb) = (near[first], near[second]);
+                        let (next, far) = if tb < ta { (b, (a, ta)) } else { (a, (b, tb)) };
+                        stack.push(far);
+                        at = next;
+                        continue;
+                    }
+                    mask |= 1 << second;
                     // Several: push them farthest first, go to the nearest.
                     let mut hits = [(0, 0.0f32); LANES];
                     hits[0] = (node.child[first], near[first]);
@@ -237,7 +232,7 @@ impl Bvh {
     #[inline(always)]
     fn any_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = RayBoxes::new(ray.origin, ray.dir);
+        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut stack = Stack::<Ref>::new();
         loop {
             if at & LEAF != 0 {
@@ -275,14 +270,6 @@ fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
         }
         hits[j] = h;
     }
-}
-
-fn area(b: &Aabb) -> f32 {
-    if b.is_empty() {
-        return 0.0;
-    }
-    let e = b.extent();
-    2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
 }
 
 /// The traversal stack, left uninitialised (zeroing a few kilobytes per ray
@@ -410,9 +397,9 @@ mod tests {
         covered.sort();
         assert_eq!(covered, (0..1000).collect::<Vec<u32>>());
         assert!(leaves(&bvh).iter().all(|&(_, c)| c as usize <= MAX_LEAF));
-        // Wide nodes: far fewer than the binary tree's 999 interior ones
-        // (the lowest wide nodes hold the last few binary levels only).
-        assert!(bvh.node_count() < 500, "{}", bvh.node_count());
+        // Wide nodes, spread by SAH cost: nearly full (1000 leaves need at
+        // least 143 nodes of eight; the binary tree has 999).
+        assert!(bvh.node_count() < 200, "{}", bvh.node_count());
     }
 
     #[test]

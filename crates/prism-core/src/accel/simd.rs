@@ -21,6 +21,7 @@ pub struct Boxes8 {
 
 /// A ray prepared for box tests: per axis, which of the two planes it
 /// meets first (by the sign of its direction).
+#[derive(Clone, Copy)]
 pub struct RayBoxes {
     origin: [f32; 3],
     inv_dir: [f32; 3],
@@ -61,10 +62,15 @@ pub struct TriLanes {
 }
 
 pub trait Kernel {
+    /// The ray as this kernel's box test wants it (SIMD splats).
+    type Ray: Copy;
+
+    fn ray(r: &RayBoxes) -> Self::Ray;
+
     /// Bit `i` set when the ray meets box `i` on `[0, t_max]`; `near[i]`
     /// is where it enters (only meaningful for set bits). An axis whose
     /// distances are NaN (the ray runs in a box face) does not cull.
-    fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32;
+    fn boxes(boxes: &Boxes8, ray: &Self::Ray, t_max: f32, near: &mut [f32; LANES]) -> u32;
 
     /// Bit `i` set when the ray `o + t·d` hits triangle `i` at
     /// `0 < t < t_max` (edges included); the hit's values are in `out`.
@@ -93,6 +99,13 @@ fn min_keep(candidate: f32, acc: f32) -> f32 {
 pub struct Portable;
 
 impl Kernel for Portable {
+    type Ray = RayBoxes;
+
+    #[inline(always)]
+    fn ray(r: &RayBoxes) -> RayBoxes {
+        *r
+    }
+
     #[inline(always)]
     fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
         let mut mask = 0;
@@ -183,17 +196,41 @@ mod avx2 {
         ]
     }
 
+    /// The ray's origin and inverse direction splatted across lanes.
+    #[derive(Clone, Copy)]
+    pub struct AvxRay {
+        origin: [__m256; 3],
+        inv_dir: [__m256; 3],
+        near: [usize; 3],
+        far: [usize; 3],
+    }
+
     impl Kernel for Avx2 {
+        type Ray = AvxRay;
+
         #[inline(always)]
-        fn boxes(boxes: &Boxes8, ray: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        fn ray(r: &RayBoxes) -> AvxRay {
+            // SAFETY: as in `boxes`.
+            unsafe {
+                AvxRay {
+                    origin: r.origin.map(|v| _mm256_set1_ps(v)),
+                    inv_dir: r.inv_dir.map(|v| _mm256_set1_ps(v)),
+                    near: r.near,
+                    far: r.far,
+                }
+            }
+        }
+
+        #[inline(always)]
+        fn boxes(boxes: &Boxes8, ray: &AvxRay, t_max: f32, near: &mut [f32; LANES]) -> u32 {
             // SAFETY: only reached from `avx2,fma` functions entered after
             // run-time detection; the loads read whole `[f32; 8]` arrays.
             unsafe {
                 let mut t_near = _mm256_setzero_ps();
                 let mut t_far = _mm256_set1_ps(t_max);
                 for a in 0..3 {
-                    let o = _mm256_set1_ps(ray.origin[a]);
-                    let inv = _mm256_set1_ps(ray.inv_dir[a]);
+                    let o = ray.origin[a];
+                    let inv = ray.inv_dir[a];
                     let n = _mm256_mul_ps(_mm256_sub_ps(load(&boxes.b[ray.near[a]]), o), inv);
                     let f = _mm256_mul_ps(_mm256_sub_ps(load(&boxes.b[ray.far[a]]), o), inv);
                     // max_ps/min_ps return the second operand when either
