@@ -71,10 +71,13 @@ impl Bvh {
             return (Bvh::default(), Vec::new());
         };
         let mut bvh = Bvh {
-            nodes: Vec::with_capacity(order.len() / 4 + 1),
+            // About one wide node per 40 primitives (leaves of ~7, six
+            // children per node); what is not used is given back.
+            nodes: Vec::with_capacity(order.len() / 32 + 1),
             root: None,
         };
         bvh.root = Some(bvh.collapse(&root));
+        bvh.nodes.shrink_to_fit();
         (bvh, order)
     }
 
@@ -105,6 +108,42 @@ impl Bvh {
             self.nodes[here].child[lane] = r;
         }
         here as Ref
+    }
+
+    /// Renumbers the leaves `0, 1, …` in the order of their starts and
+    /// returns their former `(start, count)` in that order, so the caller
+    /// can give every leaf a block of its own (leaf `k`'s visits then get
+    /// `start = k`).
+    pub fn renumber_leaves(&mut self) -> Vec<(u32, u32)> {
+        // (start, count, node, lane) of every leaf; node u32::MAX = root.
+        let mut leaves = Vec::new();
+        let root = u32::MAX as usize;
+        match self.root {
+            Some(r) if r & LEAF != 0 => {
+                let (s, c) = leaf_range(r);
+                leaves.push((s, c, root, 0));
+            }
+            _ => {}
+        }
+        for (i, node) in self.nodes.iter().enumerate() {
+            for lane in 0..node.valid.count_ones() as usize {
+                let r = node.child[lane];
+                if r & LEAF != 0 {
+                    let (s, c) = leaf_range(r);
+                    leaves.push((s, c, i, lane));
+                }
+            }
+        }
+        leaves.sort_unstable_by_key(|l| l.0);
+        for (k, &(_, count, node, lane)) in leaves.iter().enumerate() {
+            let r = leaf_ref(k, count as usize);
+            if node == root {
+                self.root = Some(r);
+            } else {
+                self.nodes[node].child[lane] = r;
+            }
+        }
+        leaves.iter().map(|&(s, c, _, _)| (s, c)).collect()
     }
 
     pub fn node_count(&self) -> usize {
@@ -441,6 +480,40 @@ mod tests {
         let (empty, order) = Bvh::build(&[Aabb::EMPTY], SCALAR);
         assert!(empty.root.is_none() && order.is_empty());
         assert_eq!(visits(&empty, &[], &ray).0, Vec::<u32>::new());
+    }
+
+    #[test]
+    fn renumbered_leaves_count_up_in_order_of_their_old_starts() {
+        let boxes: Vec<Aabb> = (0..300)
+            .map(|i| unit_box(Vec3::new((i % 17) as f32, (i / 17) as f32 * 3.0, 0.0)))
+            .collect();
+        let (mut bvh, _) = Bvh::build(
+            &boxes,
+            LeafCost {
+                block: 8,
+                block_cost: 2.0,
+            },
+        );
+        let before = leaves(&bvh);
+        let old = bvh.renumber_leaves();
+        let mut sorted = before.clone();
+        sorted.sort();
+        assert_eq!(old, sorted);
+        // Old ranges tile the order; new starts are the ranks.
+        let mut next = 0;
+        for &(s, c) in &old {
+            assert_eq!(s, next);
+            next += c;
+        }
+        assert_eq!(next, 300);
+        let mut after = leaves(&bvh);
+        after.sort();
+        let ranks: Vec<(u32, u32)> = old
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, c))| (k as u32, c))
+            .collect();
+        assert_eq!(after, ranks);
     }
 
     #[test]

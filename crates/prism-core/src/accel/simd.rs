@@ -47,9 +47,11 @@ impl RayBoxes {
 pub const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Eight triangles by their corners, structure of arrays:
-/// `c[3 * corner + axis]`.
-pub struct Corners8<'a> {
-    pub c: [&'a [f32; LANES]; 9],
+/// `c[3 * corner + axis][lane]` (288 bytes, one leaf's worth).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+pub struct Corners8 {
+    pub c: [[f32; LANES]; 9],
 }
 
 /// The lanes of a triangle test: distance and barycentric weights of the
@@ -250,9 +252,9 @@ mod avx2 {
             unsafe {
                 let corner = |k: usize| {
                     [
-                        load(tris.c[3 * k]),
-                        load(tris.c[3 * k + 1]),
-                        load(tris.c[3 * k + 2]),
+                        load(&tris.c[3 * k]),
+                        load(&tris.c[3 * k + 1]),
+                        load(&tris.c[3 * k + 2]),
                     ]
                 };
                 let v1 = corner(0);

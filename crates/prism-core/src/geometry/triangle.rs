@@ -80,14 +80,17 @@ impl TriangleSet {
     }
 }
 
-/// The triangles as the queries use them, in the BVH's leaf order: each
-/// corner's coordinates in its own array (`corners[3 * corner + axis]`), so
-/// a leaf's triangles are eight consecutive lanes of each array (padded by
-/// `LANES - 1` at the end). Vertex indices are kept only when there are
-/// vertex normals or uvs to interpolate.
+/// The triangles as the queries use them: one block of eight per BVH leaf
+/// (`Corners8`, the corner coordinates lane by lane), so a leaf test reads
+/// 288 contiguous bytes. Triangle `8 * block + lane`; unused lanes hold NaN
+/// corners (never hit). Per-triangle arrays follow the same numbering.
+/// Vertex indices are kept only when there are vertex normals or uvs to
+/// interpolate.
 #[derive(Default)]
 pub struct PackedTriangles {
-    corners: [Vec<f32>; 9],
+    blocks: Vec<Corners8>,
+    /// Triangles, not counting the unused lanes.
+    count: usize,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
     indices: Vec<[u32; 3]>,
@@ -96,61 +99,78 @@ pub struct PackedTriangles {
 }
 
 impl PackedTriangles {
-    /// `set`'s triangles `order[0]`, `order[1]`, … (a BVH's leaf order).
-    pub fn new(set: TriangleSet, order: &[u32]) -> PackedTriangles {
-        // One array per (corner, axis), filled in parallel.
-        let mut corners: [Vec<f32>; 9] = std::array::from_fn(|_| Vec::new());
-        corners.par_iter_mut().enumerate().for_each(|(i, c)| {
-            let (k, axis) = (i / 3, i % 3);
-            c.reserve_exact(order.len() + LANES - 1);
-            c.extend(order.iter().map(|&t| {
-                let v = set.indices[t as usize][k];
-                set.positions[v as usize][axis]
-            }));
-            c.resize(order.len() + LANES - 1, 0.0);
-        });
-        let pick = |v: &[u32]| order.iter().map(|&t| v[t as usize]).collect();
+    /// `set`'s triangles in blocks: block `k` holds `order[start..start +
+    /// count]` for the `k`-th `(start, count)` of `leaves` (at most eight).
+    pub fn new(set: TriangleSet, order: &[u32], leaves: &[(u32, u32)]) -> PackedTriangles {
+        let slot = |k: usize, lane: usize| {
+            let (start, count) = leaves[k];
+            (lane < count as usize).then(|| order[start as usize + lane] as usize)
+        };
+        let blocks = (0..leaves.len())
+            .into_par_iter()
+            .map(|k| {
+                let mut b = Corners8 {
+                    c: [[f32::NAN; LANES]; 9],
+                };
+                for lane in 0..LANES {
+                    if let Some(tri) = slot(k, lane) {
+                        for (corner, v) in set.vertices(tri).iter().enumerate() {
+                            for axis in 0..3 {
+                                b.c[3 * corner + axis][lane] = v[axis];
+                            }
+                        }
+                    }
+                }
+                b
+            })
+            .collect();
+        let per_slot = |pick: &(dyn Fn(usize) -> u32 + Sync), unused: u32| -> Vec<u32> {
+            (0..leaves.len() * LANES)
+                .into_par_iter()
+                .map(|i| slot(i / LANES, i % LANES).map_or(unused, pick))
+                .collect()
+        };
         let attributes = !set.normals.is_empty() || !set.uvs.is_empty();
+        let indices = if attributes {
+            (0..leaves.len() * LANES)
+                .map(|i| slot(i / LANES, i % LANES).map_or([0; 3], |t| set.indices[t]))
+                .collect()
+        } else {
+            Vec::new()
+        };
         PackedTriangles {
-            corners,
-            indices: if attributes {
-                order.iter().map(|&t| set.indices[t as usize]).collect()
-            } else {
-                Vec::new()
-            },
-            materials: pick(&set.materials),
-            objects: pick(&set.objects),
+            blocks,
+            count: order.len(),
+            indices,
+            materials: per_slot(&|t| set.materials[t], 0),
+            objects: per_slot(&|t| set.objects[t], u32::MAX),
             normals: set.normals,
             uvs: set.uvs,
         }
     }
 
+    /// Triangles (without the unused lanes).
     pub fn len(&self) -> usize {
-        self.materials.len()
+        self.count
+    }
+
+    /// Triangle numbers in use or not: `0..slots()`.
+    #[cfg(test)]
+    pub fn slots(&self) -> usize {
+        self.blocks.len() * LANES
     }
 
     pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
-        let c = |k: usize| {
-            Vec3::new(
-                self.corners[3 * k][tri],
-                self.corners[3 * k + 1][tri],
-                self.corners[3 * k + 2][tri],
-            )
-        };
+        let b = &self.blocks[tri / LANES];
+        let lane = tri % LANES;
+        let c = |k: usize| Vec3::new(b.c[3 * k][lane], b.c[3 * k + 1][lane], b.c[3 * k + 2][lane]);
         [c(0), c(1), c(2)]
     }
 
-    /// The eight lanes starting at triangle `start` (lanes past the last
-    /// triangle hold padding or other triangles; callers mask them).
+    /// Block `k`: triangles `8k..8k + 8`.
     #[inline(always)]
-    pub fn lanes(&self, start: usize) -> Corners8<'_> {
-        Corners8 {
-            c: std::array::from_fn(|i| {
-                self.corners[i][start..start + LANES]
-                    .try_into()
-                    .expect("padded to whole lanes")
-            }),
-        }
+    pub fn block(&self, k: usize) -> &Corners8 {
+        &self.blocks[k]
     }
 
     #[cfg(test)]
@@ -160,7 +180,7 @@ impl PackedTriangles {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.corners.iter().map(|c| c.capacity() * 4).sum::<usize>()
+        self.blocks.capacity() * std::mem::size_of::<Corners8>()
             + self.normals.capacity() * 12
             + self.uvs.capacity() * 8
             + self.indices.capacity() * 12
@@ -265,7 +285,7 @@ mod tests {
             materials: vec![7],
             objects: vec![3],
         };
-        let hit = PackedTriangles::new(set, &[0]).surface(0, shoot(0.5, 0.25).unwrap());
+        let hit = PackedTriangles::new(set, &[0], &[(0, 1)]).surface(0, shoot(0.5, 0.25).unwrap());
         assert_eq!(hit.ng, Vec3::Z);
         assert_eq!(hit.uv, Vec2::new(0.5, 0.25));
         // 0.25·X + 0.5·ng(=Z) + 0.25·Z

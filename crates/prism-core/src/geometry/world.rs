@@ -7,7 +7,7 @@ use super::flatten::{flatten, Analytic, Body};
 use super::solid::{Crossing, WorldSurface};
 use super::triangle::{PackedTriangles, TriHit};
 use super::{Aabb, Ray};
-use crate::accel::simd::{Kernel, TriLanes};
+use crate::accel::simd::{Kernel, TriLanes, LANES};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
 use crate::scene::{Color, Scene};
@@ -50,7 +50,6 @@ impl SurfaceHit {
 #[derive(Clone, Copy)]
 struct Closest {
     t: f32,
-    object: u32,
     found: Found,
 }
 
@@ -67,7 +66,6 @@ impl Closest {
     fn none(t_max: f32) -> Closest {
         Closest {
             t: t_max,
-            object: u32::MAX,
             found: Found::Nothing,
         }
     }
@@ -81,13 +79,27 @@ impl Closest {
         }
     }
 
-    fn offer(&mut self, t: f32, object: u32, found: Found) {
+    /// Objects are looked up for exact ties only (a triangle's object
+    /// index is a memory access the common case does without).
+    fn offer(&mut self, t: f32, found: Found, world: &World) {
         let better = match self.found {
             Found::Nothing => true,
-            _ => t < self.t || (t == self.t && object < self.object),
+            _ => t < self.t || (t == self.t && found.object(world) < self.found.object(world)),
         };
         if better {
-            *self = Closest { t, object, found };
+            *self = Closest { t, found };
+        }
+    }
+}
+
+impl Found {
+    fn object(&self, world: &World) -> u32 {
+        match *self {
+            Found::Nothing => u32::MAX,
+            Found::Triangle(tri, _) => world.tris.objects[tri as usize],
+            Found::Solid(i, _) | Found::Polygon(i, _) | Found::Csg(i, _) => {
+                world.shapes[i as usize].object
+            }
         }
     }
 }
@@ -159,11 +171,12 @@ impl World {
             .chain(&shape_bounds)
             .copied()
             .reduce(|| Aabb::EMPTY, Aabb::union);
-        let (tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
+        let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
+        let leaves = tri_bvh.renumber_leaves();
         drop(tri_bounds);
         let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, SHAPE_LEAVES);
         Ok(World {
-            tris: PackedTriangles::new(flat.tris, &tri_order),
+            tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
             shapes: flat.shapes,
             shape_bvh,
@@ -248,14 +261,14 @@ impl World {
         q
     }
 
-    /// Offers the hits of triangles `start..start + count` (at most eight).
+    /// Offers the hits of the first `count` triangles of block `block`.
     #[inline(always)]
-    fn test_triangles<K: Kernel>(&self, start: u32, count: u32, q: &Query, best: &mut Closest) {
+    fn test_triangles<K: Kernel>(&self, block: u32, count: u32, q: &Query, best: &mut Closest) {
         let limit = best.limit(q.t_max);
         let mut lanes = TriLanes::default();
-        let s = start as usize;
-        let mut mask =
-            K::triangles(&self.tris.lanes(s), q.o, q.d, limit, &mut lanes) & ((1 << count) - 1);
+        let s = block as usize * LANES;
+        let tris = self.tris.block(block as usize);
+        let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & ((1 << count) - 1);
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
             mask &= mask - 1;
@@ -265,22 +278,14 @@ impl World {
                 beta: lanes.beta[i],
             };
             let tri = s + i;
-            best.offer(
-                hit.t,
-                self.tris.objects[tri],
-                Found::Triangle(tri as u32, hit),
-            );
+            best.offer(hit.t, Found::Triangle(tri as u32, hit), self);
         }
     }
 
     #[cfg(test)]
     fn test_triangle(&self, tri: usize, q: &Query, best: &mut Closest) {
         if let Some(hit) = self.tris.intersect(tri, q.o, q.d, best.limit(q.t_max)) {
-            best.offer(
-                hit.t,
-                self.tris.objects[tri],
-                Found::Triangle(tri as u32, hit),
-            );
+            best.offer(hit.t, Found::Triangle(tri as u32, hit), self);
         }
     }
 
@@ -305,7 +310,7 @@ impl World {
             },
         };
         if t > 0.0 && t < limit {
-            best.offer(t, shape.object, found);
+            best.offer(t, found, self);
         }
     }
 
@@ -391,7 +396,7 @@ impl World {
     pub(crate) fn intersect_brute_force(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
         let mut best = Closest::none(q.t_max);
-        for tri in 0..self.tris.len() {
+        for tri in 0..self.tris.slots() {
             self.test_triangle(tri, &q, &mut best);
         }
         for i in 0..self.shapes.len() as u32 {
@@ -434,7 +439,7 @@ impl World {
     pub(crate) fn transmittance_brute_force(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
         let q = self.prepare(ray, t_max);
         let mut s = Color::ONE;
-        for tri in 0..self.tris.len() {
+        for tri in 0..self.tris.slots() {
             if self.tris.intersect(tri, q.o, q.d, q.t_max).is_some() {
                 if let Some(done) = self.cross(self.tris.materials[tri], 1, cutoff, &mut s) {
                     return done;
@@ -524,7 +529,7 @@ impl<'a> Search<'a> {
     }
 }
 
-/// Leaves of the triangle BVH: runs of `World::tris`.
+/// Leaves of the triangle BVH: blocks of `World::tris`.
 struct OnTriangles<'s, 'a>(&'s mut Search<'a>);
 
 impl Visitor for OnTriangles<'_, '_> {
@@ -540,9 +545,9 @@ impl Visitor for OnTriangles<'_, '_> {
         let s = &mut *self.0;
         let (w, q) = (s.world, s.q);
         let mut lanes = TriLanes::default();
-        let first = start as usize;
-        let mut mask =
-            K::triangles(&w.tris.lanes(first), q.o, q.d, q.t_max, &mut lanes) & ((1 << count) - 1);
+        let first = start as usize * LANES;
+        let tris = w.tris.block(start as usize);
+        let mut mask = K::triangles(tris, q.o, q.d, q.t_max, &mut lanes) & ((1 << count) - 1);
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
             mask &= mask - 1;
