@@ -269,7 +269,7 @@ fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
     if count == 1 {
         return leaf;
     }
-    let binning = Binning::new(&r.centroids);
+    let binning = Binning::new(&r.centroids, count);
     let split = if r.depth < SAH_DEPTH {
         sah_split(items, &r.bounds, &binning, cost)
     } else {
@@ -328,15 +328,20 @@ enum Decision {
 struct Binning {
     lo: Vec4,
     scale: Vec4,
+    /// Bins in use: at most `BINS`, fewer for small ranges (whose sweeps
+    /// would otherwise cost more than their binning).
+    bins: usize,
 }
 
 impl Binning {
-    fn new(centroids: &Box4) -> Binning {
+    fn new(centroids: &Box4, count: usize) -> Binning {
+        let bins = count.clamp(2, BINS);
         let e = (centroids.max - centroids.min).truncate();
-        let scale = Vec3::select(e.cmpgt(Vec3::ZERO), BINS as f32 / e, Vec3::ZERO);
+        let scale = Vec3::select(e.cmpgt(Vec3::ZERO), bins as f32 / e, Vec3::ZERO);
         Binning {
             lo: centroids.min,
             scale: scale.extend(0.0),
+            bins,
         }
     }
 
@@ -346,12 +351,13 @@ impl Binning {
         // SAFETY: `c >= lo` lane by lane (`lo` is the minimum over all
         // centroids), the scale is finite and at most BINS / extent, so
         // every lane is finite and in [0, BINS] (plus rounding).
-        [0, 1, 2].map(|a| unsafe { b[a].to_int_unchecked::<u32>() }.min(BINS as u32 - 1) as usize)
+        let last = self.bins as u32 - 1;
+        [0, 1, 2].map(|a| unsafe { b[a].to_int_unchecked::<u32>() }.min(last) as usize)
     }
 
     #[inline]
     fn bin(&self, c: Vec4, axis: usize) -> usize {
-        (((c[axis] - self.lo[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+        (((c[axis] - self.lo[axis]) * self.scale[axis]) as usize).min(self.bins - 1)
     }
 }
 
@@ -368,27 +374,16 @@ fn bin_items(items: &[Item], binning: &Binning) -> Bins {
         bounds: Box4::EMPTY,
         count: 0,
     };
-    // Two sets of bins for alternate items: consecutive items often land
-    // in the same bin, and one set would chain every update through memory.
-    let mut bins = [[[empty; BINS]; 3]; 2];
-    let mut add = |set: usize, it: &Item| {
+    let mut bins = [[empty; BINS]; 3];
+    for it in items {
         let b = binning.bins(it.centroid2());
-        for (axis, axis_bins) in bins[set].iter_mut().enumerate() {
+        for (axis, axis_bins) in bins.iter_mut().enumerate() {
             let bin = &mut axis_bins[b[axis]];
             bin.bounds = bin.bounds.union(Box4::of(it));
             bin.count += 1;
         }
-    };
-    let mut pairs = items.chunks_exact(2);
-    for pair in &mut pairs {
-        add(0, &pair[0]);
-        add(1, &pair[1]);
     }
-    if let [last] = pairs.remainder() {
-        add(0, last);
-    }
-    let [a, b] = bins;
-    merge_bins(a, b)
+    bins
 }
 
 fn merge_bins(mut a: Bins, b: Bins) -> Bins {
@@ -421,7 +416,7 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         let mut acc = Box4::EMPTY;
         let mut n = 0;
         let mut right_n = [0usize; BINS];
-        for i in (1..BINS).rev() {
+        for i in (1..binning.bins).rev() {
             acc = acc.union(bins[i].bounds);
             n += bins[i].count;
             right_area[i] = acc.area();
@@ -429,7 +424,7 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         }
         let mut left = Box4::EMPTY;
         let mut left_n = 0;
-        for i in 1..BINS {
+        for i in 1..binning.bins {
             left = left.union(bins[i - 1].bounds);
             left_n += bins[i - 1].count;
             if left_n == 0 || right_n[i] == 0 {
