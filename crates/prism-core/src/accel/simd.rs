@@ -313,3 +313,104 @@ pub fn has_avx2() -> bool {
         false
     }
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// xorshift: deterministic test numbers.
+    struct Rng(u64);
+
+    impl Rng {
+        fn f(&mut self, lo: f32, hi: f32) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            lo + (hi - lo) * ((self.0 >> 40) as f32 / (1u64 << 24) as f32)
+        }
+
+        /// Mostly ordinary values, sometimes exact zeros, shared values
+        /// and infinities, the cases where rounding and NaN rules differ.
+        fn tricky(&mut self, lo: f32, hi: f32) -> f32 {
+            match (self.f(0.0, 1.0) * 10.0) as u32 {
+                0 => 0.0,
+                1 => 1.0,
+                2 => -1.0,
+                _ => self.f(lo, hi),
+            }
+        }
+
+        fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
+            Vec3::new(
+                self.tricky(lo, hi),
+                self.tricky(lo, hi),
+                self.tricky(lo, hi),
+            )
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx_boxes(b: &Boxes8, r: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        Avx2::boxes(b, &Avx2::ray(r), t_max, near)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx_tris(c: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+        Avx2::triangles(c, o, d, t_max, out)
+    }
+
+    #[test]
+    fn avx2_and_portable_kernels_agree_bit_for_bit() {
+        if !has_avx2() {
+            return;
+        }
+        let mut rng = Rng(0x9E3779B97F4A7C15);
+        let (mut box_hits, mut tri_hits) = (0, 0);
+        for _ in 0..20000 {
+            let o = rng.vec(-3.0, 3.0);
+            let d = rng.vec(-1.0, 1.0);
+            let t_max = if rng.f(0.0, 1.0) < 0.5 {
+                f32::INFINITY
+            } else {
+                rng.f(0.0, 5.0)
+            };
+            let mut boxes = Boxes8 {
+                b: [[0.0; LANES]; 6],
+            };
+            let mut corners = Corners8 {
+                c: [[0.0; LANES]; 9],
+            };
+            for lane in 0..LANES {
+                let (a, b) = (rng.vec(-2.0, 2.0), rng.vec(-2.0, 2.0));
+                for axis in 0..3 {
+                    boxes.b[2 * axis][lane] = a[axis].min(b[axis]);
+                    boxes.b[2 * axis + 1][lane] = a[axis].max(b[axis]);
+                }
+                for k in 0..9 {
+                    corners.c[k][lane] = rng.tricky(-2.0, 2.0);
+                }
+            }
+            let r = RayBoxes::new(o, d);
+            let (mut n1, mut n2) = ([0.0; LANES], [0.0; LANES]);
+            let m1 = Portable::boxes(&boxes, &r, t_max, &mut n1);
+            // SAFETY: AVX2 and FMA were detected above.
+            let m2 = unsafe { avx_boxes(&boxes, &r, t_max, &mut n2) };
+            assert_eq!(m1, m2);
+            box_hits += m1.count_ones();
+            for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
+                assert_eq!(n1[i].to_bits(), n2[i].to_bits());
+            }
+            let (mut h1, mut h2) = (TriLanes::default(), TriLanes::default());
+            let m1 = Portable::triangles(&corners, o, d, t_max, &mut h1);
+            // SAFETY: as above.
+            let m2 = unsafe { avx_tris(&corners, o, d, t_max, &mut h2) };
+            assert_eq!(m1, m2);
+            tri_hits += m1.count_ones();
+            for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
+                let bits = |h: &TriLanes| [h.t[i], h.alpha[i], h.beta[i]].map(f32::to_bits);
+                assert_eq!(bits(&h1), bits(&h2));
+            }
+        }
+        assert!(box_hits > 5000 && tri_hits > 1000, "{box_hits} {tri_hits}");
+    }
+}
