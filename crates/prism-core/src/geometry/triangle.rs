@@ -1,12 +1,15 @@
 //! Triangles in world space, stored compactly (SPEC 2): f32 positions
 //! shared by the triangles of one mesh placement, `u32` index triples, and
-//! per-triangle material and object index. Intersected in f32 with the
+//! per-triangle material and object index; `PackedTriangles` is the
+//! query-time layout (corner arrays in BVH order). Intersected in f32 with the
 //! Möller–Trumbore test, which accepts exactly the barycentric set
 //! `α ≥ 0, β ≥ 0, α + β ≤ 1` of the SPEC (up to rounding).
 
 use super::error::gamma;
 use super::{Aabb, SurfaceHit};
+use crate::accel::simd::{Corners8, LANES};
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 /// All triangles of the world. `normals` and `uvs` are empty, or one per
 /// position (a zero normal means "use the face normal").
@@ -71,19 +74,113 @@ impl TriangleSet {
         ]
     }
 
-    #[inline]
+    pub fn bounds(&self, tri: usize) -> Aabb {
+        let [a, b, c] = self.vertices(tri);
+        Aabb::EMPTY.grow(a).grow(b).grow(c)
+    }
+}
+
+/// The triangles as the queries use them: one block of eight per BVH leaf
+/// (`Corners8`, the corner coordinates lane by lane), so a leaf test reads
+/// 288 contiguous bytes. Triangle `8 * block + lane`; unused lanes hold NaN
+/// corners (never hit). Per-triangle arrays follow the same numbering.
+/// Vertex indices are kept only when there are vertex normals or uvs to
+/// interpolate.
+#[derive(Default)]
+pub struct PackedTriangles {
+    blocks: Vec<Corners8>,
+    /// Triangles, not counting the unused lanes.
+    count: usize,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    indices: Vec<[u32; 3]>,
+    pub materials: Vec<u32>,
+    pub objects: Vec<u32>,
+}
+
+impl PackedTriangles {
+    /// `set`'s triangles in blocks: block `k` holds `order[start..start +
+    /// count]` for the `k`-th `(start, count)` of `leaves` (at most eight).
+    pub fn new(set: TriangleSet, order: &[u32], leaves: &[(u32, u32)]) -> PackedTriangles {
+        let slot = |k: usize, lane: usize| {
+            let (start, count) = leaves[k];
+            (lane < count as usize).then(|| order[start as usize + lane] as usize)
+        };
+        let blocks = (0..leaves.len())
+            .into_par_iter()
+            .map(|k| {
+                let mut b = Corners8 {
+                    c: [[f32::NAN; LANES]; 9],
+                };
+                for lane in 0..LANES {
+                    if let Some(tri) = slot(k, lane) {
+                        for (corner, v) in set.vertices(tri).iter().enumerate() {
+                            for axis in 0..3 {
+                                b.c[3 * corner + axis][lane] = v[axis];
+                            }
+                        }
+                    }
+                }
+                b
+            })
+            .collect();
+        let per_slot = |pick: &(dyn Fn(usize) -> u32 + Sync), unused: u32| -> Vec<u32> {
+            (0..leaves.len() * LANES)
+                .into_par_iter()
+                .map(|i| slot(i / LANES, i % LANES).map_or(unused, pick))
+                .collect()
+        };
+        let attributes = !set.normals.is_empty() || !set.uvs.is_empty();
+        let indices = if attributes {
+            (0..leaves.len() * LANES)
+                .map(|i| slot(i / LANES, i % LANES).map_or([0; 3], |t| set.indices[t]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        PackedTriangles {
+            blocks,
+            count: order.len(),
+            indices,
+            materials: per_slot(&|t| set.materials[t], 0),
+            objects: per_slot(&|t| set.objects[t], u32::MAX),
+            normals: set.normals,
+            uvs: set.uvs,
+        }
+    }
+
+    /// Triangles (without the unused lanes).
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Triangle numbers in use or not: `0..slots()`.
+    #[cfg(test)]
+    pub fn slots(&self) -> usize {
+        self.blocks.len() * LANES
+    }
+
+    pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
+        let b = &self.blocks[tri / LANES];
+        let lane = tri % LANES;
+        let c = |k: usize| Vec3::new(b.c[3 * k][lane], b.c[3 * k + 1][lane], b.c[3 * k + 2][lane]);
+        [c(0), c(1), c(2)]
+    }
+
+    /// Block `k`: triangles `8k..8k + 8`.
+    #[inline(always)]
+    pub fn block(&self, k: usize) -> &Corners8 {
+        &self.blocks[k]
+    }
+
+    #[cfg(test)]
     pub fn intersect(&self, tri: usize, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
         let [v1, v2, v3] = self.vertices(tri);
         intersect(o, d, v1, v2, v3, t_max)
     }
 
-    pub fn bounds(&self, tri: usize) -> Aabb {
-        let [a, b, c] = self.vertices(tri);
-        Aabb::EMPTY.grow(a).grow(b).grow(c)
-    }
-
     pub fn memory_bytes(&self) -> usize {
-        self.positions.capacity() * 12
+        self.blocks.capacity() * std::mem::size_of::<Corners8>()
             + self.normals.capacity() * 12
             + self.uvs.capacity() * 8
             + self.indices.capacity() * 12
@@ -95,13 +192,13 @@ impl TriangleSet {
     /// vertices (not `o + t·d`), so its error bound (pbrt-v4 6.8.4) depends
     /// on the triangle's coordinates only, not on how far the ray came.
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let idx = self.indices[tri];
         let [v1, v2, v3] = self.vertices(tri);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
         let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
         let err = gamma(7) * abs_sum;
         let ng = (v2 - v1).cross(v3 - v1).normalize_or(Vec3::Z);
+        let idx = self.indices.get(tri).copied().unwrap_or_default();
         let ns = if self.normals.is_empty() {
             ng
         } else {
@@ -188,7 +285,7 @@ mod tests {
             materials: vec![7],
             objects: vec![3],
         };
-        let hit = set.surface(0, shoot(0.5, 0.25).unwrap());
+        let hit = PackedTriangles::new(set, &[0], &[(0, 1)]).surface(0, shoot(0.5, 0.25).unwrap());
         assert_eq!(hit.ng, Vec3::Z);
         assert_eq!(hit.uv, Vec2::new(0.5, 0.25));
         // 0.25·X + 0.5·ng(=Z) + 0.25·Z

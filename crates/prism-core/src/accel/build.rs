@@ -1,0 +1,483 @@
+//! The binary BVH the 8-wide one is collapsed from: binned SAH (16 bins
+//! on each axis), built in parallel with rayon for large inputs. Leaves are
+//! ranges of the primitive order the build leaves behind.
+
+use crate::geometry::Aabb;
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+
+const BINS: usize = 16;
+/// Leaves never hold more primitives than this, so a leaf fits one 8-lane
+/// triangle test and its count fits three bits of a child reference.
+pub const MAX_LEAF: usize = 8;
+/// Below this many primitives a subtree is built on the current thread.
+const PARALLEL_THRESHOLD: usize = 4096;
+/// Beyond this depth splits are object medians, which bounds the depth.
+const SAH_DEPTH: usize = 48;
+/// No binary node is deeper than this: SAH_DEPTH SAH levels, then median
+/// splits halving at most 2^32 primitives.
+pub const MAX_DEPTH: usize = SAH_DEPTH + 33;
+/// Cost of visiting a node, the unit of `LeafCost`.
+const TRAVERSAL_COST: f32 = 1.0;
+
+/// What testing a leaf costs: primitives are tested `block` at a time (8
+/// for SIMD triangles, 1 for analytic shapes), each block costing `block`
+/// node visits' worth.
+#[derive(Clone, Copy, Debug)]
+pub struct LeafCost {
+    pub block: usize,
+    pub block_cost: f32,
+}
+
+impl LeafCost {
+    fn of(&self, n: usize) -> f32 {
+        n.div_ceil(self.block) as f32 * self.block_cost
+    }
+}
+
+/// Children of the wide nodes the binary tree is collapsed into.
+pub const WIDTH: usize = 8;
+
+pub enum Built {
+    Leaf {
+        bounds: Aabb,
+        start: usize,
+        count: usize,
+        cost: f32,
+    },
+    Interior {
+        bounds: Aabb,
+        children: Box<(Built, Built)>,
+        /// `slots[k - 1]`: the least SAH cost of this subtree given as at
+        /// most `k` children of a wide node (itself as one wide node, or
+        /// its parts spread over the slots), see `Built::spread`.
+        slots: [f32; WIDTH],
+    },
+}
+
+impl Built {
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Built::Leaf { bounds, .. } | Built::Interior { bounds, .. } => *bounds,
+        }
+    }
+
+    /// Least cost of the subtree in at most `k` slots (`1..=WIDTH`).
+    fn cost_in(&self, k: usize) -> f32 {
+        match self {
+            Built::Leaf { cost, .. } => *cost,
+            Built::Interior { slots, .. } => slots[k - 1],
+        }
+    }
+
+    fn interior(bounds: Box4, a: Built, b: Built) -> Built {
+        let mut slots = [0.0; WIDTH];
+        // As one wide node: a visit, plus its children spread over WIDTH
+        // slots.
+        let own = bounds.area() * TRAVERSAL_COST + best_split(&a, &b, WIDTH).1;
+        slots[0] = own;
+        for k in 2..=WIDTH {
+            slots[k - 1] = own.min(best_split(&a, &b, k).1);
+        }
+        Built::Interior {
+            bounds: bounds.aabb(),
+            children: Box::new((a, b)),
+            slots,
+        }
+    }
+
+    /// The subtree's parts to place in at most `k` slots of a wide node
+    /// (cheapest choice, by the costs computed during the build): either
+    /// itself, or its two children's parts in `j` and `k - j` slots.
+    pub fn spread<'a>(&'a self, k: usize, out: &mut Vec<&'a Built>) {
+        match self {
+            Built::Interior {
+                children, slots, ..
+            } if k >= 2 && slots[k - 1] < slots[0] => {
+                let (j, _) = best_split(&children.0, &children.1, k);
+                children.0.spread(j, out);
+                children.1.spread(k - j, out);
+            }
+            _ => out.push(self),
+        }
+    }
+
+    /// The parts of an interior node's children, which become the
+    /// children of its wide node.
+    pub fn wide_children(&self) -> Vec<&Built> {
+        let mut out = Vec::with_capacity(WIDTH);
+        if let Built::Interior { children, .. } = self {
+            let (j, _) = best_split(&children.0, &children.1, WIDTH);
+            children.0.spread(j, &mut out);
+            children.1.spread(WIDTH - j, &mut out);
+        }
+        out
+    }
+}
+
+/// The cheapest way to give `a` and `b` together `k >= 2` slots: (slots
+/// for `a`, cost).
+fn best_split(a: &Built, b: &Built, k: usize) -> (usize, f32) {
+    let mut best = (1, a.cost_in(1) + b.cost_in(k - 1));
+    for j in 2..k {
+        let c = a.cost_in(j) + b.cost_in(k - j);
+        if c < best.1 {
+            best = (j, c);
+        }
+    }
+    best
+}
+
+/// A primitive during the build, 32 bytes of SIMD vectors: its box, with
+/// its index in the `w` lane of `min` (as bits; indices stay far below the
+/// NaN patterns) and zero in `max.w`. `min + max` is twice the centroid.
+#[derive(Clone, Copy)]
+struct Item {
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Item {
+    fn index(&self) -> u32 {
+        self.min.w.to_bits()
+    }
+
+    fn centroid2(&self) -> Vec4 {
+        self.min + self.max
+    }
+}
+
+/// A box during the build (the `w` lanes are meaningless).
+#[derive(Clone, Copy)]
+struct Box4 {
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Box4 {
+    const EMPTY: Box4 = Box4 {
+        min: Vec4::splat(f32::INFINITY),
+        max: Vec4::splat(f32::NEG_INFINITY),
+    };
+
+    #[inline]
+    fn union(self, o: Box4) -> Box4 {
+        Box4 {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    #[inline]
+    fn grow(self, p: Vec4) -> Box4 {
+        Box4 {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
+    fn of(it: &Item) -> Box4 {
+        Box4 {
+            min: it.min,
+            max: it.max,
+        }
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb {
+            min: self.min.truncate(),
+            max: self.max.truncate(),
+        }
+    }
+
+    fn area(&self) -> f32 {
+        let e = (self.max - self.min).truncate();
+        if e.min_element() < 0.0 {
+            return 0.0;
+        }
+        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    }
+}
+
+/// The binary tree over `bounds[i]` for primitive `i` and the primitive
+/// order its leaves index; empty or non-finite bounds are left out (they
+/// can never be hit). `None` when nothing is left.
+pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)> {
+    let mut items: Vec<Item> = bounds
+        .par_iter()
+        .enumerate()
+        .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
+        .map(|(i, b)| Item {
+            min: b.min.extend(f32::from_bits(i as u32)),
+            max: b.max.extend(0.0),
+        })
+        .collect();
+    if items.is_empty() {
+        return None;
+    }
+    let (bounds, centroids) = bounds_of(&items);
+    let root = build_range(
+        &mut items,
+        Range {
+            start: 0,
+            depth: 0,
+            bounds,
+            centroids,
+        },
+        cost,
+    );
+    Some((root, items.iter().map(Item::index).collect()))
+}
+
+/// The items' box and the box of their (doubled) centroids, in parallel
+/// for large ranges.
+fn bounds_of(items: &[Item]) -> (Box4, Box4) {
+    let fold = |items: &[Item]| {
+        items.iter().fold((Box4::EMPTY, Box4::EMPTY), |(b, c), it| {
+            (b.union(Box4::of(it)), c.grow(it.centroid2()))
+        })
+    };
+    if items.len() < PARALLEL_BINNING {
+        return fold(items);
+    }
+    items.par_chunks(PARALLEL_BINNING / 2).map(fold).reduce(
+        || (Box4::EMPTY, Box4::EMPTY),
+        |a, b| (a.0.union(b.0), a.1.union(b.1)),
+    )
+}
+
+/// Ranges at least this long are bounded and binned in parallel chunks.
+const PARALLEL_BINNING: usize = 1 << 15;
+
+/// Where a subtree's items sit and what they span.
+struct Range {
+    start: usize,
+    depth: usize,
+    bounds: Box4,
+    /// Box of the doubled centroids.
+    centroids: Box4,
+}
+
+fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
+    let count = items.len();
+    let leaf = Built::Leaf {
+        bounds: r.bounds.aabb(),
+        start: r.start,
+        count,
+        cost: r.bounds.area() * cost.of(count),
+    };
+    if count == 1 {
+        return leaf;
+    }
+    let binning = Binning::new(&r.centroids, count);
+    let split = if r.depth < SAH_DEPTH {
+        sah_split(items, &r.bounds, &binning, cost)
+    } else {
+        None
+    };
+    let widest = (r.centroids.max - r.centroids.min)
+        .truncate()
+        .max_position();
+    let sides = match split {
+        Some(Decision::Leaf) => return leaf,
+        Some(Decision::Split(axis, bin)) => {
+            let (mid, sides) = partition(items, |it| binning.bin(it.centroid2(), axis) < bin);
+            if mid == 0 || mid == count {
+                median_split(items, widest)
+            } else {
+                (mid, sides)
+            }
+        }
+        None if count <= MAX_LEAF => return leaf,
+        None => median_split(items, widest),
+    };
+    let (mid, [(lb, lc), (rb, rc)]) = sides;
+    let (left, right) = items.split_at_mut(mid);
+    let depth = r.depth + 1;
+    let lr = Range {
+        start: r.start,
+        depth,
+        bounds: lb,
+        centroids: lc,
+    };
+    let rr = Range {
+        start: r.start + mid,
+        depth,
+        bounds: rb,
+        centroids: rc,
+    };
+    let (a, b) = if count >= PARALLEL_THRESHOLD {
+        rayon::join(
+            || build_range(left, lr, cost),
+            || build_range(right, rr, cost),
+        )
+    } else {
+        (build_range(left, lr, cost), build_range(right, rr, cost))
+    };
+    Built::interior(r.bounds, a, b)
+}
+
+enum Decision {
+    Leaf,
+    /// Split on `axis`: bins below the index go left.
+    Split(usize, usize),
+}
+
+/// Centroid to bin along each axis: a multiplication by a precomputed
+/// scale (zero on axes where all centroids coincide).
+struct Binning {
+    lo: Vec4,
+    scale: Vec4,
+    /// Bins in use: at most `BINS`, fewer for small ranges (whose sweeps
+    /// would otherwise cost more than their binning).
+    bins: usize,
+}
+
+impl Binning {
+    fn new(centroids: &Box4, count: usize) -> Binning {
+        let bins = count.clamp(2, BINS);
+        let e = (centroids.max - centroids.min).truncate();
+        let scale = Vec3::select(e.cmpgt(Vec3::ZERO), bins as f32 / e, Vec3::ZERO);
+        Binning {
+            lo: centroids.min,
+            scale: scale.extend(0.0),
+            bins,
+        }
+    }
+
+    #[inline]
+    fn bins(&self, c: Vec4) -> [usize; 3] {
+        let b = ((c - self.lo) * self.scale).to_array();
+        // SAFETY: `c >= lo` lane by lane (`lo` is the minimum over all
+        // centroids), the scale is finite and at most BINS / extent, so
+        // every lane is finite and in [0, BINS] (plus rounding).
+        let last = self.bins as u32 - 1;
+        [0, 1, 2].map(|a| unsafe { b[a].to_int_unchecked::<u32>() }.min(last) as usize)
+    }
+
+    #[inline]
+    fn bin(&self, c: Vec4, axis: usize) -> usize {
+        (((c[axis] - self.lo[axis]) * self.scale[axis]) as usize).min(self.bins - 1)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Box4,
+    count: usize,
+}
+
+type Bins = [[Bin; BINS]; 3];
+
+fn bin_items(items: &[Item], binning: &Binning) -> Bins {
+    let empty = Bin {
+        bounds: Box4::EMPTY,
+        count: 0,
+    };
+    let mut bins = [[empty; BINS]; 3];
+    for it in items {
+        let b = binning.bins(it.centroid2());
+        for (axis, axis_bins) in bins.iter_mut().enumerate() {
+            let bin = &mut axis_bins[b[axis]];
+            bin.bounds = bin.bounds.union(Box4::of(it));
+            bin.count += 1;
+        }
+    }
+    bins
+}
+
+fn merge_bins(mut a: Bins, b: Bins) -> Bins {
+    for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
+        a.bounds = a.bounds.union(b.bounds);
+        a.count += b.count;
+    }
+    a
+}
+
+/// The cheapest binned SAH split over the three axes (binned in one pass
+/// over the items), or `Leaf` when no split beats a leaf; `None` when all
+/// centroids coincide.
+fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -> Option<Decision> {
+    let bins = if items.len() < PARALLEL_BINNING {
+        bin_items(items, binning)
+    } else {
+        items
+            .par_chunks(PARALLEL_BINNING / 2)
+            .map(|chunk| bin_items(chunk, binning))
+            .reduce_with(merge_bins)?
+    };
+    let mut best: Option<(f32, usize, usize)> = None;
+    for (axis, bins) in bins.iter().enumerate() {
+        if binning.scale[axis] == 0.0 {
+            continue;
+        }
+        // Right-to-left sweep: cost of everything from bin i on.
+        let mut right_area = [0.0f32; BINS];
+        let mut acc = Box4::EMPTY;
+        let mut n = 0;
+        let mut right_n = [0usize; BINS];
+        for i in (1..binning.bins).rev() {
+            acc = acc.union(bins[i].bounds);
+            n += bins[i].count;
+            right_area[i] = acc.area();
+            right_n[i] = n;
+        }
+        let mut left = Box4::EMPTY;
+        let mut left_n = 0;
+        for i in 1..binning.bins {
+            left = left.union(bins[i - 1].bounds);
+            left_n += bins[i - 1].count;
+            if left_n == 0 || right_n[i] == 0 {
+                continue;
+            }
+            let cost = left.area() * leaf.of(left_n) + right_area[i] * leaf.of(right_n[i]);
+            match best {
+                Some((c, _, _)) if c <= cost => {}
+                _ => best = Some((cost, axis, i)),
+            }
+        }
+    }
+    let (cost, axis, bin) = best?;
+    let parent = bounds.area();
+    let split_cost = TRAVERSAL_COST + if parent > 0.0 { cost / parent } else { 0.0 };
+    if items.len() <= MAX_LEAF && split_cost >= leaf.of(items.len()) {
+        Some(Decision::Leaf)
+    } else {
+        Some(Decision::Split(axis, bin))
+    }
+}
+
+/// The split point and each side's (bounds, centroid bounds).
+type Sides = (usize, [(Box4, Box4); 2]);
+
+/// Reorders `items` so those with `left(item)` come first, bounding both
+/// sides on the way.
+fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> Sides {
+    let mut sides = [(Box4::EMPTY, Box4::EMPTY); 2];
+    let mut mid = 0;
+    for i in 0..items.len() {
+        let it = items[i];
+        let goes_left = left(&it);
+        let side = &mut sides[!goes_left as usize];
+        side.0 = side.0.union(Box4::of(&it));
+        side.1 = side.1.grow(it.centroid2());
+        if goes_left {
+            items.swap(i, mid);
+            mid += 1;
+        }
+    }
+    (mid, sides)
+}
+
+/// Splits at the median centroid along `axis` (by index when all
+/// centroids coincide).
+fn median_split(items: &mut [Item], axis: usize) -> Sides {
+    let mid = items.len() / 2;
+    items.select_nth_unstable_by(mid, |a, b| {
+        a.centroid2()[axis]
+            .total_cmp(&b.centroid2()[axis])
+            .then(a.index().cmp(&b.index()))
+    });
+    let (l, r) = items.split_at(mid);
+    (mid, [bounds_of(l), bounds_of(r)])
+}
