@@ -6,116 +6,12 @@
 //! Mrays/s, hit count and the sum of hit distances, to compare with the
 //! Embree benchmark's figures in the same run.
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
+use prism_bench::{incoherent_rays, median, parse_args, primary_rays};
 use prism_core::geometry::{Ray, World};
 use prism_core::reader::{load, LoadOptions};
 use rayon::prelude::*;
-use std::path::PathBuf;
 use std::time::Instant;
-
-struct Args {
-    mesh: PathBuf,
-    width: usize,
-    height: usize,
-    eye: DVec3,
-    look: DVec3,
-    up: DVec3,
-    vhalf_deg: f64,
-    threads: Vec<usize>,
-    repeats: usize,
-}
-
-fn parse_args() -> Result<Args, String> {
-    let mut pos = Vec::new();
-    let mut threads = vec![1, 2];
-    let mut repeats = 5;
-    let mut it = std::env::args().skip(1);
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--threads" => {
-                threads = it
-                    .next()
-                    .ok_or("--threads needs a list")?
-                    .split(',')
-                    .map(|t| t.parse().map_err(|_| format!("bad thread count `{t}`")))
-                    .collect::<Result<_, _>>()?
-            }
-            "--repeats" => {
-                repeats = it
-                    .next()
-                    .and_then(|r| r.parse().ok())
-                    .ok_or("--repeats needs a number")?
-            }
-            _ => pos.push(a),
-        }
-    }
-    if pos.len() != 13 {
-        return Err("usage: prism-raycast MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]".into());
-    }
-    let n = |i: usize| -> Result<f64, String> {
-        pos[i]
-            .parse()
-            .map_err(|_| format!("bad number `{}`", pos[i]))
-    };
-    Ok(Args {
-        mesh: PathBuf::from(&pos[0]),
-        width: n(1)? as usize,
-        height: n(2)? as usize,
-        eye: DVec3::new(n(3)?, n(4)?, n(5)?),
-        look: DVec3::new(n(6)?, n(7)?, n(8)?),
-        up: DVec3::new(n(9)?, n(10)?, n(11)?),
-        vhalf_deg: n(12)?,
-        threads,
-        repeats: repeats.max(1),
-    })
-}
-
-/// RAYS.md "Primary rays": row-major from the top-left pixel.
-fn primary_rays(a: &Args) -> Vec<Ray> {
-    let fwd = (a.look - a.eye).normalize();
-    let right = fwd.cross(a.up).normalize();
-    let up = right.cross(fwd);
-    let t = a.vhalf_deg.to_radians().tan();
-    let aspect = a.width as f64 / a.height as f64;
-    let mut rays = Vec::with_capacity(a.width * a.height);
-    for y in 0..a.height {
-        for x in 0..a.width {
-            let px = (2.0 * (x as f64 + 0.5) / a.width as f64 - 1.0) * t * aspect;
-            let py = (1.0 - 2.0 * (y as f64 + 0.5) / a.height as f64) * t;
-            let d = (fwd + px * right + py * up).normalize();
-            rays.push(Ray::new(a.eye.as_vec3(), d.as_vec3()));
-        }
-    }
-    rays
-}
-
-fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-    z ^ (z >> 31)
-}
-
-fn uniform(seed: u64, k: u64) -> f64 {
-    let z = mix64((seed << 32).wrapping_add((k + 1).wrapping_mul(0x9E3779B97F4A7C15)));
-    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
-/// RAYS.md "Incoherent rays": origins uniform in the mesh's vertex box,
-/// directions uniform on the sphere, seed 1.
-fn incoherent_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<Ray> {
-    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
-    (0..n as u64)
-        .map(|i| {
-            let u: Vec<f64> = (0..5).map(|j| uniform(1, 6 * i + j)).collect();
-            let o = lo + DVec3::new(u[0], u[1], u[2]) * (hi - lo);
-            let z = 1.0 - 2.0 * u[3];
-            let phi = 2.0 * std::f64::consts::PI * u[4];
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
-            Ray::new(o.as_vec3(), d.as_vec3())
-        })
-        .collect()
-}
 
 fn trace(world: &World, rays: &[Ray]) -> (usize, f64) {
     rays.par_chunks(4096)
@@ -131,11 +27,6 @@ fn trace(world: &World, rays: &[Ray]) -> (usize, f64) {
             (hits, tsum)
         })
         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn main() {
@@ -158,8 +49,9 @@ fn main() {
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
-    let primary = primary_rays(&args);
-    let incoherent = incoherent_rays(args.width * args.height, lo, hi);
+    let to_rays = |v: Vec<(Vec3, Vec3)>| -> Vec<Ray> { v.into_iter().map(|(o, d)| Ray::new(o, d)).collect() };
+    let primary = to_rays(primary_rays(&args));
+    let incoherent = to_rays(incoherent_rays(args.width * args.height, lo, hi));
     for &threads in &args.threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -1,0 +1,117 @@
+//! The ray sets of `shared/peers/RAYS.md`, shared by the benchmark binaries
+//! (`prism-raycast` through prism's world, `obvhs-raycast` through the
+//! `obvhs` crate), so both cast exactly the rays the Embree benchmark casts.
+
+use glam::{DVec3, Vec3};
+use std::path::PathBuf;
+
+/// `MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]`
+pub struct Args {
+    pub mesh: PathBuf,
+    pub width: usize,
+    pub height: usize,
+    pub eye: DVec3,
+    pub look: DVec3,
+    pub up: DVec3,
+    pub vhalf_deg: f64,
+    pub threads: Vec<usize>,
+    pub repeats: usize,
+}
+
+pub fn parse_args() -> Result<Args, String> {
+    let mut pos = Vec::new();
+    let mut threads = vec![1, 2];
+    let mut repeats = 5;
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--threads" => {
+                threads = it
+                    .next()
+                    .ok_or("--threads needs a list")?
+                    .split(',')
+                    .map(|t| t.parse().map_err(|_| format!("bad thread count `{t}`")))
+                    .collect::<Result<_, _>>()?
+            }
+            "--repeats" => {
+                repeats = it
+                    .next()
+                    .and_then(|r| r.parse().ok())
+                    .ok_or("--repeats needs a number")?
+            }
+            _ => pos.push(a),
+        }
+    }
+    if pos.len() != 13 {
+        return Err("usage: MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]".into());
+    }
+    let n = |i: usize| -> Result<f64, String> {
+        pos[i]
+            .parse()
+            .map_err(|_| format!("bad number `{}`", pos[i]))
+    };
+    Ok(Args {
+        mesh: PathBuf::from(&pos[0]),
+        width: n(1)? as usize,
+        height: n(2)? as usize,
+        eye: DVec3::new(n(3)?, n(4)?, n(5)?),
+        look: DVec3::new(n(6)?, n(7)?, n(8)?),
+        up: DVec3::new(n(9)?, n(10)?, n(11)?),
+        vhalf_deg: n(12)?,
+        threads,
+        repeats: repeats.max(1),
+    })
+}
+
+/// RAYS.md "Primary rays": row-major from the top-left pixel.
+pub fn primary_rays(a: &Args) -> Vec<(Vec3, Vec3)> {
+    let fwd = (a.look - a.eye).normalize();
+    let right = fwd.cross(a.up).normalize();
+    let up = right.cross(fwd);
+    let t = a.vhalf_deg.to_radians().tan();
+    let aspect = a.width as f64 / a.height as f64;
+    let mut rays = Vec::with_capacity(a.width * a.height);
+    for y in 0..a.height {
+        for x in 0..a.width {
+            let px = (2.0 * (x as f64 + 0.5) / a.width as f64 - 1.0) * t * aspect;
+            let py = (1.0 - 2.0 * (y as f64 + 0.5) / a.height as f64) * t;
+            let d = (fwd + px * right + py * up).normalize();
+            rays.push((a.eye.as_vec3(), d.as_vec3()));
+        }
+    }
+    rays
+}
+
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+    z ^ (z >> 31)
+}
+
+fn uniform(seed: u64, k: u64) -> f64 {
+    let z = mix64((seed << 32).wrapping_add((k + 1).wrapping_mul(0x9E3779B97F4A7C15)));
+    (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// RAYS.md "Incoherent rays": origins uniform in the mesh's vertex box,
+/// directions uniform on the sphere, seed 1.
+pub fn incoherent_rays(n: usize, lo: Vec3, hi: Vec3) -> Vec<(Vec3, Vec3)> {
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    (0..n as u64)
+        .map(|i| {
+            let u: Vec<f64> = (0..5).map(|j| uniform(1, 6 * i + j)).collect();
+            let o = lo + DVec3::new(u[0], u[1], u[2]) * (hi - lo);
+            let z = 1.0 - 2.0 * u[3];
+            let phi = 2.0 * std::f64::consts::PI * u[4];
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let d = DVec3::new(r * phi.cos(), r * phi.sin(), z);
+            (o.as_vec3(), d.as_vec3())
+        })
+        .collect()
+}
+
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
