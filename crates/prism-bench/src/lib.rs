@@ -43,7 +43,10 @@ pub fn parse_args() -> Result<Args, String> {
         }
     }
     if pos.len() != 13 {
-        return Err("usage: MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]".into());
+        return Err(
+            "usage: MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]"
+                .into(),
+        );
     }
     let n = |i: usize| -> Result<f64, String> {
         pos[i]
@@ -114,4 +117,3 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
-

@@ -49,7 +49,8 @@ fn main() {
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
-    let to_rays = |v: Vec<(Vec3, Vec3)>| -> Vec<Ray> { v.into_iter().map(|(o, d)| Ray::new(o, d)).collect() };
+    let to_rays =
+        |v: Vec<(Vec3, Vec3)>| -> Vec<Ray> { v.into_iter().map(|(o, d)| Ray::new(o, d)).collect() };
     let primary = to_rays(primary_rays(&args));
     let incoherent = to_rays(incoherent_rays(args.width * args.height, lo, hi));
     for &threads in &args.threads {

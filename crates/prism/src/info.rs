@@ -19,11 +19,28 @@ pub fn run(args: &InfoArgs) -> Result<(), Failure> {
     print!("{}", describe(scene));
     match World::build(scene, 0.0) {
         Ok(world) => {
+            crate::report_world(&world, args.strict)?;
             let b = world.bounds();
             println!(
                 "bounds:     ({}) .. ({})",
                 v3(b.min.as_dvec3()),
                 v3(b.max.as_dvec3())
+            );
+            let triangles = world.triangle_count();
+            println!(
+                "world:      {} triangles, {} other shapes, {} BVH nodes, {}{}",
+                triangles,
+                world.shape_count(),
+                world.bvh_node_count(),
+                bytes(world.memory_bytes()),
+                if triangles > 0 {
+                    format!(
+                        " ({:.1} bytes per triangle)",
+                        world.memory_bytes() as f64 / triangles as f64
+                    )
+                } else {
+                    String::new()
+                }
             );
             Ok(())
         }

@@ -36,6 +36,25 @@ fn main() -> ExitCode {
     }
 }
 
+/// Says what the world builder left out (shapes with no extent); with
+/// `--strict` that is an error, as every warning is.
+pub fn report_world(world: &prism_core::geometry::World, strict: bool) -> Result<(), Failure> {
+    let n = world.degenerate_shape_count();
+    if n == 0 {
+        return Ok(());
+    }
+    let level = if strict { "error" } else { "warning" };
+    eprintln!(
+        "prism: {level}: {n} shape{} with no extent (zero radius or size, or a singular transform) not rendered",
+        if n == 1 { "" } else { "s" }
+    );
+    if strict {
+        Err(Failure::BadInput)
+    } else {
+        Ok(())
+    }
+}
+
 fn run(args: cli::Args) -> Result<(), Failure> {
     match args.command {
         cli::Command::Check(a) => check::run(&a),

@@ -199,3 +199,31 @@ fn bad_options_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("GiB"), "{}", stderr(&o));
 }
+
+#[test]
+fn shapes_without_extent_are_reported() {
+    let dir = temp_dir("degenerate");
+    let text = SPHERE.replace(
+        "#shape_sphere 0 0 0 0 1",
+        "#shape_sphere 0 0 0 0 0\n#shape_sphere 0 0 0 0 1",
+    );
+    std::fs::write(dir.join("d.ray"), text).unwrap();
+    let o = prism(
+        &["render", "d.ray", "--width", "8", "--height", "8", "-q"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        stderr(&o).contains("warning: 1 shape with no extent"),
+        "{}",
+        stderr(&o)
+    );
+    let o = prism(
+        &[
+            "render", "d.ray", "--width", "8", "--height", "8", "-q", "--strict", "-o", "s.png",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.join("s.png").exists());
+}

@@ -48,7 +48,10 @@ fn main() {
         }
     });
     let (lo, hi) = tris.iter().fold(
-        (glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)),
+        (
+            glam::Vec3::splat(f32::INFINITY),
+            glam::Vec3::splat(f32::NEG_INFINITY),
+        ),
         |(lo, hi), t| {
             let (a, b) = [t.v0, t.v1, t.v2].iter().fold((lo, hi), |(lo, hi), v| {
                 let v = glam::Vec3::from_array(v.to_array());

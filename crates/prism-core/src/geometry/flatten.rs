@@ -58,6 +58,9 @@ pub struct Flat {
     /// Objects numbered so far (triangles and shapes, in file order,
     /// including the degenerate ones left out).
     pub objects: u32,
+    /// Shapes left out because they have no extent (zero radius or size, a
+    /// singular transform), CSG operands included.
+    pub degenerate_shapes: usize,
 }
 
 /// What a node contributes to a CSG operation.
@@ -238,8 +241,9 @@ impl<'a> Flattener<'a> {
             }
             _ => Solid::from_shape(shape, matrix, material).map(Body::Solid),
         };
-        if let Some(body) = body {
-            self.out.shapes.push(Analytic { body, object });
+        match body {
+            Some(body) => self.out.shapes.push(Analytic { body, object }),
+            None => self.out.degenerate_shapes += 1,
         }
     }
 
@@ -281,6 +285,7 @@ impl<'a> Flattener<'a> {
                     return Ok(Operand::Thin);
                 }
                 let Some(solid) = Solid::from_shape(shape, matrix, *material) else {
+                    self.out.degenerate_shapes += 1;
                     return Ok(Operand::Empty);
                 };
                 csg.leaves.push(Leaf { solid, flip });

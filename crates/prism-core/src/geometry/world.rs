@@ -139,6 +139,7 @@ pub struct World {
     transmission: Vec<Color>,
     bounds: Aabb,
     objects: u32,
+    degenerate_shapes: usize,
 }
 
 impl World {
@@ -184,7 +185,15 @@ impl World {
             transmission: scene.materials.iter().map(|m| m.transmission).collect(),
             bounds,
             objects: flat.objects,
+            degenerate_shapes: flat.degenerate_shapes,
         })
+    }
+
+    /// Shapes left out because they have no extent (zero radius or size,
+    /// a singular transform): the caller reports them, nothing is dropped
+    /// silently.
+    pub fn degenerate_shape_count(&self) -> usize {
+        self.degenerate_shapes
     }
 
     /// Objects in file order (triangles and shapes, counting those left out

@@ -1043,3 +1043,16 @@ fn closest_hit_throughput() {
         );
     }
 }
+
+#[test]
+fn shapes_without_extent_are_counted_not_silently_lost() {
+    let flat = DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0));
+    let scene = scene_with(vec![
+        sphere(DVec3::ZERO, 1.0, 0),
+        sphere(DVec3::X * 3.0, 0.0, 0),
+        group(flat, vec![sphere(DVec3::ZERO, 1.0, 0)]),
+    ]);
+    let world = World::build(&scene, 0.0).unwrap();
+    assert_eq!(world.degenerate_shape_count(), 2);
+    assert_eq!(world.object_count(), 3);
+}
