@@ -14,6 +14,8 @@ mod ray_a;
 mod ray_b;
 mod ray_c;
 mod ray_d;
+#[cfg(test)]
+mod test_read;
 mod texture_file;
 
 pub use detect::{detect, detect_with_hint, Detected};

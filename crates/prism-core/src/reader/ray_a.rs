@@ -1436,56 +1436,16 @@ impl<'t, 'c> Reader<'t, 'c> {
 mod tests {
     use super::*;
     use crate::diagnostics::Severity;
+    use crate::reader::test_read::{read_text, Read};
     use crate::scene::Animation;
     use crate::test_util::temp_dir;
     use std::path::PathBuf;
-    use std::sync::Arc;
-
-    struct Read {
-        result: Result<Part, Diagnostic>,
-        ctx: LoadContext,
-    }
-
-    impl Read {
-        fn part(&self) -> &Part {
-            match &self.result {
-                Ok(p) => p,
-                Err(e) => panic!("unexpected error: {}", self.ctx.sources.render(e)),
-            }
-        }
-
-        fn error(&self) -> &Diagnostic {
-            match &self.result {
-                Ok(_) => panic!("expected an error"),
-                Err(e) => e,
-            }
-        }
-
-        fn warnings(&self) -> Vec<&str> {
-            self.ctx
-                .diags
-                .items
-                .iter()
-                .map(|d| d.message.as_str())
-                .collect()
-        }
-
-        fn line(&self, d: &Diagnostic) -> usize {
-            self.ctx.sources.line_col(d.span.unwrap()).0
-        }
-
-        fn material(&self, id: MaterialId) -> &Material {
-            &self.ctx.scene.materials[id as usize]
-        }
-    }
 
     /// Reads `text` as `format`, as if it were `dir/t.ray`.
     fn read_in(dir: &Path, format: Format, text: &str) -> Read {
-        let path = dir.join("t.ray");
-        let mut ctx = LoadContext::new(&path);
-        let file = ctx.sources.add(path, Arc::from(text.as_bytes()));
-        let result = read(&mut ctx, file, Role::TopLevel, format);
-        Read { result, ctx }
+        read_text(&dir.join("t.ray"), text, |ctx, file| {
+            read(ctx, file, Role::TopLevel, format)
+        })
     }
 
     fn a2(text: &str) -> Read {

@@ -331,54 +331,13 @@ impl<'t> Reader<'t, '_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reader::test_read::{read_text, Read};
     use crate::scene::{Attenuation, LightKind};
-    use std::path::Path;
-    use std::sync::Arc;
-
-    struct Read {
-        result: Result<Part, Diagnostic>,
-        ctx: LoadContext,
-    }
-
-    impl Read {
-        fn part(&self) -> &Part {
-            match &self.result {
-                Ok(p) => p,
-                Err(e) => panic!("unexpected error: {}", self.ctx.sources.render(e)),
-            }
-        }
-
-        fn error(&self) -> &Diagnostic {
-            self.result.as_ref().expect_err("expected an error")
-        }
-
-        fn warnings(&self) -> Vec<&str> {
-            self.ctx
-                .diags
-                .items
-                .iter()
-                .map(|d| d.message.as_str())
-                .collect()
-        }
-
-        fn shapes(&self) -> Vec<(&Shape, MaterialId)> {
-            self.part()
-                .shapes
-                .iter()
-                .filter_map(|n| match n {
-                    Node::Shape { shape, material } => Some((shape, *material)),
-                    _ => None,
-                })
-                .collect()
-        }
-    }
 
     fn b(text: &str) -> Read {
-        let path = std::env::temp_dir().join("t.ray");
-        let mut ctx = LoadContext::new(Path::new(&path));
-        let file = ctx.sources.add(path, Arc::from(text.as_bytes()));
-        let result = read(&mut ctx, file, Role::TopLevel);
-        Read { result, ctx }
+        read_text(&std::env::temp_dir().join("t.ray"), text, |ctx, file| {
+            read(ctx, file, Role::TopLevel)
+        })
     }
 
     #[test]
