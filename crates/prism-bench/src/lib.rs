@@ -117,3 +117,64 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
+
+/// Builds the acceleration structure (`build`, timed up to three times) and
+/// casts both ray sets `args.repeats` times on a pool of each thread count
+/// of `args`, printing one JSON line per (ray set, thread count) with
+/// `peer` as its name. `hit` returns the closest hit distance of one ray.
+pub fn run<R: Sync, W: Send + Sync>(
+    args: &Args,
+    peer: &str,
+    primary: &[R],
+    incoherent: &[R],
+    build: impl Fn() -> W + Sync,
+    hit: impl Fn(&W, &R) -> Option<f32> + Sync,
+) {
+    use rayon::prelude::*;
+    use std::time::Instant;
+    for &threads in &args.threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        pool.install(|| {
+            let mut builds = Vec::new();
+            let mut built = None;
+            for _ in 0..args.repeats.min(3) {
+                let t0 = Instant::now();
+                let w = build();
+                builds.push(t0.elapsed().as_secs_f64());
+                built = Some(w);
+            }
+            let world = built.expect("built at least once");
+            for (name, rays) in [("primary", primary), ("incoherent", incoherent)] {
+                let mut times = Vec::new();
+                let mut result = (0usize, 0.0f64);
+                for _ in 0..args.repeats {
+                    let t0 = Instant::now();
+                    result = rays
+                        .par_chunks(4096)
+                        .map(|chunk| {
+                            chunk
+                                .iter()
+                                .filter_map(|r| hit(&world, r))
+                                .fold((0, 0.0), |(n, s), t| (n + 1, s + t as f64))
+                        })
+                        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+                    times.push(t0.elapsed().as_secs_f64());
+                }
+                let t = median(times);
+                println!(
+                    "{{\"peer\":\"{peer}\",\"mesh\":\"{}\",\"rays\":\"{name}\",\"threads\":{threads},\"n\":{},\"build_s\":{:.4},\"trace_s\":{:.4},\"mrays\":{:.2},\"hits\":{},\"tsum\":{:.4}}}",
+                    args.mesh.display(),
+                    rays.len(),
+                    median(builds.clone()),
+                    t,
+                    rays.len() as f64 / t / 1e6,
+                    result.0,
+                    result.1
+                );
+            }
+        });
+    }
+}

@@ -10,11 +10,10 @@ use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
-use prism_bench::{incoherent_rays, median, parse_args, primary_rays};
+use prism_bench::{incoherent_rays, parse_args, primary_rays, run};
 use prism_core::reader::{load, LoadOptions};
 use prism_core::scene::Node;
-use rayon::prelude::*;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// `OBVHS_BUILD=fast|medium|slow` picks obvhs's build preset (default fast).
 fn params() -> BvhBuildParams {
@@ -67,57 +66,18 @@ fn main() {
     };
     let primary = to_rays(primary_rays(&args));
     let incoherent = to_rays(incoherent_rays(args.width * args.height, lo, hi));
-    for &threads in &args.threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("thread pool");
-        pool.install(|| {
-            let mut builds = Vec::new();
-            let mut bvh = None;
-            for _ in 0..args.repeats.min(3) {
-                let t0 = Instant::now();
-                let b = build_cwbvh_from_tris(&tris, params(), &mut Duration::default());
-                builds.push(t0.elapsed().as_secs_f64());
-                bvh = Some(b);
-            }
-            let bvh = bvh.expect("built");
-            for (name, rays) in [("primary", &primary), ("incoherent", &incoherent)] {
-                let mut times = Vec::new();
-                let mut result = (0usize, 0.0f64);
-                for _ in 0..args.repeats {
-                    let t0 = Instant::now();
-                    result = rays
-                        .par_chunks(4096)
-                        .map(|chunk| {
-                            let mut hits = 0;
-                            let mut tsum = 0.0;
-                            for r in chunk {
-                                let mut hit = RayHit::none();
-                                if bvh.ray_traverse(*r, &mut hit, |ray, id| {
-                                    tris[bvh.primitive_indices[id] as usize].intersect(ray)
-                                }) {
-                                    hits += 1;
-                                    tsum += hit.t as f64;
-                                }
-                            }
-                            (hits, tsum)
-                        })
-                        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-                    times.push(t0.elapsed().as_secs_f64());
-                }
-                let t = median(times);
-                println!(
-                    "{{\"peer\":\"obvhs 0.3.1 cwbvh\",\"mesh\":\"{}\",\"rays\":\"{name}\",\"threads\":{threads},\"n\":{},\"build_s\":{:.4},\"trace_s\":{:.4},\"mrays\":{:.2},\"hits\":{},\"tsum\":{:.4}}}",
-                    args.mesh.display(),
-                    rays.len(),
-                    median(builds.clone()),
-                    t,
-                    rays.len() as f64 / t / 1e6,
-                    result.0,
-                    result.1
-                );
-            }
-        });
-    }
+    run(
+        &args,
+        "obvhs 0.3.1 cwbvh",
+        &primary,
+        &incoherent,
+        || build_cwbvh_from_tris(&tris, params(), &mut Duration::default()),
+        |bvh, r| {
+            let mut hit = RayHit::none();
+            bvh.ray_traverse(*r, &mut hit, |ray, id| {
+                tris[bvh.primitive_indices[id] as usize].intersect(ray)
+            })
+            .then_some(hit.t)
+        },
+    );
 }
