@@ -77,14 +77,71 @@ pub enum SolidKind {
     Torus(torus::Torus),
 }
 
+/// How `crossings` meets a world line, chosen once from the matrix so the
+/// common cases skip the full per-ray transform.
+#[derive(Clone, Debug)]
+enum Placement {
+    /// A sphere under a similarity (rotation, reflection, uniform scale and
+    /// translation) is still a sphere: the rotation does not matter, so the
+    /// line reaches the unit sphere by a shift and one scale. (Solving in
+    /// world space instead, on the world radius, measured 50% slower on
+    /// SPD shells here, for reasons not pinned down.)
+    Round { center: DVec3, inv_radius: f64 },
+    /// No rotation or shear: object space is a scale and an offset per axis,
+    /// which gives bit for bit what the full transform gives (its other
+    /// terms are products with exact zeros).
+    Aligned { scale: DVec3, offset: DVec3 },
+    /// Anything else goes through the full object-space transform.
+    General,
+}
+
+impl Placement {
+    fn of(kind: &SolidKind, to_world: &DMat4, to_object: &DMat4) -> Placement {
+        if *kind == SolidKind::Sphere {
+            if let Some(radius) = similarity_scale(DMat3::from_mat4(*to_world)) {
+                return Placement::Round {
+                    center: to_world.w_axis.truncate(),
+                    inv_radius: 1.0 / radius,
+                };
+            }
+        }
+        let m = DMat3::from_mat4(*to_object);
+        let off_diagonal = [
+            m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.z, m.z_axis.x, m.z_axis.y,
+        ];
+        if off_diagonal.iter().all(|v| *v == 0.0) {
+            return Placement::Aligned {
+                scale: DVec3::new(m.x_axis.x, m.y_axis.y, m.z_axis.z),
+                offset: to_object.w_axis.truncate(),
+            };
+        }
+        Placement::General
+    }
+}
+
+/// The common length of the columns of `m` when they are orthogonal and of
+/// equal length (to rounding), i.e. when `m` is a scaled rotation or
+/// reflection.
+fn similarity_scale(m: DMat3) -> Option<f64> {
+    let gram = m.transpose() * m;
+    let scale_sq = m.x_axis.length_squared();
+    let tolerance = scale_sq * 1e-12;
+    let is_scaled_identity = (0..3).all(|i| {
+        (0..3).all(|j| {
+            let expected = if i == j { scale_sq } else { 0.0 };
+            (gram.col(i)[j] - expected).abs() <= tolerance
+        })
+    });
+    (is_scaled_identity && scale_sq > 0.0).then(|| m.x_axis.length())
+}
+
 #[derive(Clone, Debug)]
 pub struct Solid {
     pub kind: SolidKind,
     pub material: u32,
+    placement: Placement,
     to_world: DMat4,
     to_object: DMat4,
-    /// Inverse transpose of `to_world`'s linear part.
-    normal_to_world: DMat3,
     /// World-space diagonal of the bounds, for error bounds near the origin.
     size: f64,
 }
@@ -139,11 +196,11 @@ impl Solid {
         }
         let to_object = to_world.inverse();
         let mut solid = Solid {
+            placement: Placement::of(&kind, &to_world, &to_object),
             kind,
             material,
             to_world,
             to_object,
-            normal_to_world: DMat3::from_mat4(to_object).transpose(),
             size: 0.0,
         };
         let (lo, hi) = solid.world_bounds();
@@ -196,12 +253,28 @@ impl Solid {
     }
 
     /// Every crossing of the world line `o + t·d`, sorted. The line is first
-    /// taken to object space and its origin moved to the point nearest the
-    /// shape's centre, so the root finders work on numbers of the shape's
-    /// own size however far away the ray starts.
+    /// taken to object space (by the cheapest map `placement` allows) and
+    /// its origin moved to the point nearest the shape's centre, so the root
+    /// finders work on numbers of the shape's own size however far away the
+    /// ray starts. Neither step changes what `t` means.
+    #[inline]
     pub fn crossings(&self, o: DVec3, d: DVec3) -> Crossings {
-        let oc = self.to_object.transform_point3(o);
-        let dc = self.to_object.transform_vector3(d);
+        match self.placement {
+            Placement::Round { center, inv_radius } => {
+                self.object_crossings((o - center) * inv_radius, d * inv_radius)
+            }
+            Placement::Aligned { scale, offset } => {
+                self.object_crossings(o * scale + offset, d * scale)
+            }
+            Placement::General => self.object_crossings(
+                self.to_object.transform_point3(o),
+                self.to_object.transform_vector3(d),
+            ),
+        }
+    }
+
+    /// Every crossing of the object-space line `oc + t·dc`, sorted.
+    fn object_crossings(&self, oc: DVec3, dc: DVec3) -> Crossings {
         let dd = dc.length_squared();
         let mut out = Crossings::default();
         if dd == 0.0 || !dd.is_finite() {
@@ -218,6 +291,14 @@ impl Solid {
         out.sort();
         out.offset(shift);
         out
+    }
+
+    #[cfg(test)]
+    fn general_crossings(&self, o: DVec3, d: DVec3) -> Crossings {
+        self.object_crossings(
+            self.to_object.transform_point3(o),
+            self.to_object.transform_vector3(d),
+        )
     }
 
     fn local_center(&self) -> DVec3 {
@@ -239,7 +320,10 @@ impl Solid {
             SolidKind::Torus(t) => t.surface(approx),
         };
         let p = self.to_world.transform_point3(local.p);
-        let ng = (self.normal_to_world * local.n).normalize_or(DVec3::Z);
+        // The inverse transpose is built per hit rather than stored, to keep
+        // `Solid` (walked by every ray) small.
+        let normal_to_world = DMat3::from_mat4(self.to_object).transpose();
+        let ng = (normal_to_world * local.n).normalize_or(DVec3::Z);
         WorldSurface {
             p: p.as_vec3(),
             ng: ng.as_vec3(),
@@ -357,6 +441,97 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The largest relative difference between two crossing lists, which
+    /// must have the same length and parts.
+    fn relative_difference(a: &Crossings, b: &Crossings, scale: f64) -> f64 {
+        assert_eq!(a.as_slice().len(), b.as_slice().len());
+        let pairs = a.as_slice().iter().zip(b.as_slice());
+        pairs.fold(0.0, |worst, (x, y)| {
+            assert_eq!(x.part, y.part);
+            worst.max((x.t - y.t).abs() / (x.t.abs().max(y.t.abs()) + scale))
+        })
+    }
+
+    #[test]
+    fn round_spheres_match_the_general_path() {
+        let mut rng = Rng::new(99);
+        let mut compared = 0;
+        for _ in 0..2000 {
+            let radius = rng.range(0.01, 50.0);
+            let shape = Shape::Sphere {
+                center: rng.vec(-10.0, 10.0),
+                radius: rng.range(0.1, 3.0),
+            };
+            let flip = if rng.range(0.0, 1.0) < 0.2 { -1.0 } else { 1.0 };
+            let m = DMat4::from_translation(rng.vec(-100.0, 100.0))
+                * DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0))
+                * DMat4::from_scale(DVec3::new(flip, 1.0, 1.0) * radius);
+            let solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
+            assert!(matches!(solid.placement, Placement::Round { .. }));
+            let b = solid.bounds();
+            let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
+            let o = target + rng.unit() * rng.range(0.0, 1000.0);
+            let d = (target - o).normalize_or(DVec3::X) * rng.range(0.1, 10.0);
+            let fast = solid.crossings(o, d);
+            let general = solid.general_crossings(o, d);
+            // Relative to the line parameter plus the sphere's size in `t`
+            // units, so roots near t = 0 are held to the same few ulps.
+            let scale = (b.max - b.min).as_dvec3().length() / d.length();
+            let diff = relative_difference(&fast, &general, scale);
+            assert!(
+                diff < 16.0 * f64::EPSILON,
+                "{diff:e}: {fast:?} vs {general:?}"
+            );
+            compared += fast.as_slice().len();
+        }
+        assert!(compared > 1500, "only {compared} crossings compared");
+    }
+
+    #[test]
+    fn only_similarity_spheres_take_the_round_path() {
+        let sphere = Shape::Sphere {
+            center: DVec3::ONE,
+            radius: 2.0,
+        };
+        let ellipsoid = DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0));
+        let solid = Solid::from_shape(&sphere, ellipsoid, 0).expect("non-degenerate");
+        assert!(matches!(solid.placement, Placement::Aligned { .. }));
+        let sheared = DMat4::from_cols_array(&[
+            1.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ]);
+        let solid = Solid::from_shape(&sphere, sheared, 0).expect("non-degenerate");
+        assert!(matches!(solid.placement, Placement::General));
+        let cube = Shape::Box {
+            center: DVec3::ONE,
+            size: DVec3::new(1.0, 2.0, 3.0),
+        };
+        let rotated = DMat4::from_rotation_z(0.3);
+        let solid = Solid::from_shape(&cube, rotated, 0).expect("non-degenerate");
+        assert!(matches!(solid.placement, Placement::General));
+    }
+
+    #[test]
+    fn aligned_boxes_match_the_general_path_exactly() {
+        let mut rng = Rng::new(5);
+        for _ in 0..500 {
+            let shape = Shape::Box {
+                center: rng.vec(-10.0, 10.0),
+                size: rng.vec(0.1, 3.0),
+            };
+            let m = DMat4::from_translation(rng.vec(-100.0, 100.0))
+                * DMat4::from_scale(rng.vec(0.3, 3.0));
+            let solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
+            assert!(matches!(solid.placement, Placement::Aligned { .. }));
+            let b = solid.bounds();
+            let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
+            let o = target + rng.unit() * 30.0;
+            let d = (target - o).normalize();
+            let fast = solid.crossings(o, d);
+            let general = solid.general_crossings(o, d);
+            assert_eq!(fast.as_slice(), general.as_slice());
         }
     }
 
