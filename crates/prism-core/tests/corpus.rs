@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{scene_files, shared};
+use common::corpus;
 
 use prism_core::reader::{load, LoadOptions};
 use std::collections::BTreeMap;
@@ -101,14 +101,7 @@ fn read_expected() -> BTreeMap<String, Outcome> {
 
 #[test]
 fn corpus_loads_as_expected() {
-    let files = scene_files();
-    assert!(
-        files.len() > 300,
-        "expected the shared corpus at {} (found {} files)",
-        shared().display(),
-        files.len()
-    );
-    let base = shared().join("scenes").canonicalize().unwrap();
+    let (files, base) = corpus();
     let mut got = BTreeMap::new();
     for f in &files {
         let f = f.canonicalize().unwrap();

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{scene_files, shared};
+use common::corpus;
 
 use prism_core::geometry::World;
 use prism_core::reader::{load, LoadOptions};
@@ -135,14 +135,7 @@ fn label(o: &Outcome) -> &'static str {
 
 #[test]
 fn every_loadable_scene_renders_finite_pixels() {
-    let files = scene_files();
-    assert!(
-        files.len() > 300,
-        "expected the shared corpus at {} (found {} files)",
-        shared().display(),
-        files.len()
-    );
-    let base = shared().join("scenes").canonicalize().unwrap();
+    let (files, base) = corpus();
     let total = Instant::now();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     let mut failures = Vec::new();

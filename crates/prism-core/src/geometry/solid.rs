@@ -338,6 +338,14 @@ mod tests {
     use super::*;
     use crate::geometry::world_tests::Rng;
 
+    /// A line from 30 units away through a random point of the solid's box.
+    fn line_through_bounds(rng: &mut Rng, solid: &Solid) -> (DVec3, DVec3) {
+        let b = solid.bounds();
+        let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
+        let o = target + rng.unit() * 30.0;
+        (o, (target - o).normalize())
+    }
+
     /// Distance-like residual of a canonical point from the canonical shape.
     fn residual(kind: &SolidKind, p: DVec3) -> f64 {
         match kind {
@@ -394,10 +402,7 @@ mod tests {
             let mut found = 0;
             for _ in 0..400 {
                 let solid = random_solid(&mut rng, kind);
-                let b = solid.bounds();
-                let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
-                let o = target + rng.unit() * 30.0;
-                let d = (target - o).normalize();
+                let (o, d) = line_through_bounds(&mut rng, &solid);
                 let crossings = solid.crossings(o, d);
                 let c = crossings.as_slice();
                 assert!(
@@ -425,10 +430,7 @@ mod tests {
         for kind in [0, 1, 2, 4] {
             for _ in 0..200 {
                 let solid = random_solid(&mut rng, kind);
-                let b = solid.bounds();
-                let target = b.min.as_dvec3() + (b.max - b.min).as_dvec3() * rng.vec(0.0, 1.0);
-                let o = target + rng.unit() * 30.0;
-                let d = (target - o).normalize();
+                let (o, d) = line_through_bounds(&mut rng, &solid);
                 let crossings = solid.crossings(o, d);
                 for (i, x) in crossings.as_slice().iter().enumerate() {
                     let ng = solid.surface(o, d, *x).ng.as_dvec3();

@@ -1267,13 +1267,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 // Axis +y through the centre, full height; cone apex up.
                 let half = DVec3::new(0.0, height / 2.0, 0.0);
                 let cone = tok.text == "#shape_cone";
-                Shape::Cone {
-                    base: center - half,
-                    base_radius: radius,
-                    apex: center + half,
-                    apex_radius: if cone { 0.0 } else { radius },
-                    capped: true,
-                }
+                Shape::capped_cylinder_or_cone(center - half, center + half, radius, cone)
             }
         };
         let material = self.material_ref(m, material_at)?;

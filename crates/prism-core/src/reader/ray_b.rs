@@ -218,17 +218,12 @@ impl<'t> Reader<'t, '_> {
                 let [radius, half_height] = args.numbers::<2>(&mut self.lex)?;
                 // `R3Span(c - h*a, c + h*a)`: h is a half height along the
                 // unnormalised axis; the cone's apex is the span's end.
-                Shape::Cone {
-                    base: center - half_height * axis,
-                    base_radius: radius,
-                    apex: center + half_height * axis,
-                    apex_radius: if tok.text == "#shape_cone" {
-                        0.0
-                    } else {
-                        radius
-                    },
-                    capped: true,
-                }
+                Shape::capped_cylinder_or_cone(
+                    center - half_height * axis,
+                    center + half_height * axis,
+                    radius,
+                    tok.text == "#shape_cone",
+                )
             }
         };
         let material = self.material_ref(m, material_at)?;

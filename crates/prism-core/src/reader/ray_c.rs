@@ -616,14 +616,9 @@ impl<'a> Reader<'a> {
                 // Axis +y through the centre, full height, capped; the cone's
                 // apex is at the top (ray-format.md 6.2, SPEC 2).
                 let half = DVec3::new(0.0, height / 2.0, 0.0);
-                let apex_radius = if name == "shape_cone" { 0.0 } else { radius };
-                let shape = Shape::Cone {
-                    base: center - half,
-                    base_radius: radius,
-                    apex: center + half,
-                    apex_radius,
-                    capped: true,
-                };
+                let cone = name == "shape_cone";
+                let shape =
+                    Shape::capped_cylinder_or_cone(center - half, center + half, radius, cone);
                 self.deliver_shape(shape, material)
             }
             "shape_torus" => {

@@ -42,6 +42,18 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// A course cylinder (`cone == false`) or cone with both ends capped,
+    /// its base disc of `radius` at `base` and its top (or apex) at `apex`.
+    pub fn capped_cylinder_or_cone(base: DVec3, apex: DVec3, radius: f64, cone: bool) -> Shape {
+        Shape::Cone {
+            base,
+            base_radius: radius,
+            apex,
+            apex_radius: if cone { 0.0 } else { radius },
+            capped: true,
+        }
+    }
+
     /// Closed shapes refract with Snell's law; open ones are thin sheets
     /// (SPEC section 4).
     pub fn is_closed(&self) -> bool {

@@ -18,6 +18,19 @@ pub fn shared() -> PathBuf {
         .unwrap_or_else(|| manifest.join("../../../shared"))
 }
 
+/// The scene files of [`scene_files`] and the canonical `scenes/` folder
+/// their names are given relative to; fails when the corpus is missing.
+pub fn corpus() -> (Vec<PathBuf>, PathBuf) {
+    let files = scene_files();
+    assert!(
+        files.len() > 300,
+        "expected the shared corpus at {} (found {} files)",
+        shared().display(),
+        files.len()
+    );
+    (files, shared().join("scenes").canonicalize().unwrap())
+}
+
 /// Every `.ray` file under `scenes/public/` and every `.nff` under
 /// `scenes/spd/nff/`, sorted.
 pub fn scene_files() -> Vec<PathBuf> {
