@@ -42,6 +42,20 @@ pub fn run(args: &InfoArgs) -> Result<(), Failure> {
                     String::new()
                 }
             );
+            // `prism render` frees the loaded geometry once the world is built.
+            let rendering = world.memory_bytes() + scene.memory_bytes() - scene.geometry_bytes();
+            println!(
+                "rendering:  {} held while rendering (world + materials, lights, textures){}",
+                bytes(rendering),
+                if triangles > 0 {
+                    format!(
+                        " ({:.1} bytes per triangle)",
+                        rendering as f64 / triangles as f64
+                    )
+                } else {
+                    String::new()
+                }
+            );
             Ok(())
         }
         Err(e) => {

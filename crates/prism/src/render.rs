@@ -22,6 +22,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let output_path = output_path(args);
     let world = World::build(&scene, args.time).map_err(|e| report(&e))?;
     crate::report_world(&world, args.strict)?;
+    scene.release_geometry();
     let built_at = Instant::now();
 
     let bar = progress_bar(args, options.width as u64 * options.height as u64);

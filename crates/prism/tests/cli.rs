@@ -141,6 +141,7 @@ fn info_describes_the_scene() {
     assert!(out.contains("lights:     1 (1 directional)"), "{out}");
     assert!(out.contains("shapes:     1 (1 sphere)"), "{out}");
     assert!(out.contains("memory:"), "{out}");
+    assert!(out.contains("rendering:  "), "{out}");
 }
 
 #[test]

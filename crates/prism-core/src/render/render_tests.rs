@@ -515,3 +515,17 @@ fn deepest_recursion_between_parallel_mirrors() {
     );
     assert_eq!(out.stats.reflected, 256);
 }
+
+#[test]
+fn releasing_the_geometry_after_the_build_changes_no_pixel() {
+    let mut s = default_scene::default_scene();
+    let o = options(40, 30);
+    let world = World::build(&s, 0.0).expect("world");
+    let before = render(&s, &world, &o, &|_, _| {}).expect("render");
+    let held = s.memory_bytes();
+    s.release_geometry();
+    assert!(s.meshes.is_empty() && s.memory_bytes() < held);
+    let after = render(&s, &world, &o, &|_, _| {}).expect("render");
+    assert_eq!(before.image, after.image);
+    assert_eq!(before.stats, after.stats);
+}

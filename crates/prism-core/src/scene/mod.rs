@@ -147,19 +147,36 @@ impl Scene {
         (self.meshes.len() - 1) as MeshId
     }
 
+    /// Frees the geometry (meshes, the node tree, subscenes and key
+    /// frames) once a `World` holds its own copy of it: what rendering
+    /// still reads (camera, lights, materials, textures, background) stays.
+    /// Rendering a 1M-triangle mesh then holds the world's ~54 bytes per
+    /// triangle instead of the world and the loaded mesh side by side.
+    pub fn release_geometry(&mut self) {
+        self.meshes = Vec::new();
+        self.subscenes = Vec::new();
+        self.animations = Vec::new();
+        self.root = Node::group(Vec::new());
+    }
+
     /// Bytes held by the loaded scene (meshes, nodes, materials, textures),
     /// an estimate from capacities, for `prism info` and the load benchmark.
     pub fn memory_bytes(&self) -> usize {
-        let meshes: usize = self.meshes.iter().map(Mesh::memory_bytes).sum();
         let textures: usize = self.textures.iter().map(Texture::memory_bytes).sum();
-        let subscenes: usize = self.subscenes.iter().map(|s| s.root.memory_bytes()).sum();
         std::mem::size_of::<Scene>()
-            + meshes
+            + self.geometry_bytes()
             + textures
-            + subscenes
-            + self.root.memory_bytes()
             + self.materials.capacity() * std::mem::size_of::<Material>()
             + self.lights.capacity() * std::mem::size_of::<Light>()
+    }
+
+    /// The part of `memory_bytes` that `release_geometry` frees.
+    pub fn geometry_bytes(&self) -> usize {
+        let meshes: usize = self.meshes.iter().map(Mesh::memory_bytes).sum();
+        let subscenes: usize = self.subscenes.iter().map(|s| s.root.memory_bytes()).sum();
+        meshes
+            + subscenes
+            + self.root.memory_bytes()
             + self
                 .animations
                 .iter()
