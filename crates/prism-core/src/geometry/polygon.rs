@@ -17,6 +17,9 @@ use glam::{DVec2, DVec3, Vec3};
 pub struct Polygon {
     /// Vertices in the plane's frame.
     outline: Vec<DVec2>,
+    /// For outlines with many edges: which edges can cross each horizontal
+    /// band of the frame, so the inside test looks at a few edges only.
+    bands: Option<EdgeBands>,
     /// World vertex normals (inverse transpose applied), when given.
     normals: Option<Vec<DVec3>>,
     /// Unit plane normal, its frame `(u, v)` and the frame's origin.
@@ -55,10 +58,11 @@ impl Polygon {
         let n = newell.try_normalize()?;
         let origin = vertices.iter().sum::<DVec3>() / vertices.len() as f64;
         let (u, v) = n.any_orthonormal_pair();
-        let outline = vertices
+        let outline: Vec<DVec2> = vertices
             .iter()
             .map(|p| DVec2::new((*p - origin).dot(u), (*p - origin).dot(v)))
             .collect();
+        let bands = EdgeBands::new(&outline);
         let (lo, hi) = vertices
             .iter()
             .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
@@ -69,6 +73,7 @@ impl Polygon {
         let normals = normals.filter(|ns| ns.len() == vertices.len());
         Some(Polygon {
             outline,
+            bands,
             normals,
             n,
             u,
@@ -90,36 +95,61 @@ impl Polygon {
     pub fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Polygon>()
             + self.outline.capacity() * 16
+            + self.bands.as_ref().map_or(0, EdgeBands::memory_bytes)
             + self.normals.as_ref().map_or(0, |n| n.capacity() * 24)
     }
 
     /// The line parameter where `o + t·d` crosses the polygon, if it does.
+    #[cfg(test)]
     pub fn crossing(&self, o: DVec3, d: DVec3) -> Option<f64> {
+        self.crossing_within(o, d, f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// `crossing`, but `None` early (before the inside test, the dear part)
+    /// when the plane is crossed outside `lo < t < hi`.
+    pub fn crossing_within(&self, o: DVec3, d: DVec3, lo: f64, hi: f64) -> Option<f64> {
         let denom = self.n.dot(d);
         if denom == 0.0 {
             return None;
         }
         let t = (self.origin - o).dot(self.n) / denom;
+        if !(t > lo && t < hi) {
+            return None;
+        }
         let q = o + t * d - self.origin;
         let x = DVec2::new(q.dot(self.u), q.dot(self.v));
         (t.is_finite() && self.contains(x)).then_some(t)
     }
 
-    /// Even-odd crossing number of a ray from `x` toward `+u`.
+    /// Even-odd crossing number of a ray from `x` toward `+u`. Only edges
+    /// whose `y` range holds `x.y` can flip the answer, and the order of
+    /// the flips does not matter, so testing just the edges of `x.y`'s band
+    /// gives exactly the answer of testing them all.
     fn contains(&self, x: DVec2) -> bool {
-        let mut inside = false;
-        let n = self.outline.len();
-        for i in 0..n {
-            let a = self.outline[i];
-            let b = self.outline[(i + 1) % n];
-            if (a.y > x.y) != (b.y > x.y) {
-                let cross_x = a.x + (x.y - a.y) * (b.x - a.x) / (b.y - a.y);
-                if x.x < cross_x {
-                    inside = !inside;
-                }
-            }
+        match &self.bands {
+            Some(bands) => bands
+                .edges_at(x.y)
+                .iter()
+                .fold(false, |inside, &i| inside ^ self.edge_flips(i as usize, x)),
+            None => (0..self.outline.len()).fold(false, |inside, i| inside ^ self.edge_flips(i, x)),
         }
-        inside
+    }
+
+    /// Whether the ray from `x` toward `+u` crosses the edge from vertex
+    /// `i` to the next one.
+    #[inline]
+    fn edge_flips(&self, i: usize, x: DVec2) -> bool {
+        let a = self.outline[i];
+        let b = self.outline[if i + 1 == self.outline.len() {
+            0
+        } else {
+            i + 1
+        }];
+        if (a.y > x.y) != (b.y > x.y) {
+            let cross_x = a.x + (x.y - a.y) * (b.x - a.x) / (b.y - a.y);
+            return x.x < cross_x;
+        }
+        false
     }
 
     pub fn surface(&self, o: DVec3, d: DVec3, t: f64) -> PolygonHit {
@@ -178,6 +208,81 @@ impl Polygon {
         } else {
             sum / weight
         }
+    }
+}
+
+/// The polygon's frame cut into horizontal bands of equal height, each
+/// with the edges whose `y` range meets it (compressed rows: band `k`'s
+/// edges are `edges[starts[k]..starts[k + 1]]`).
+#[derive(Clone, Debug)]
+struct EdgeBands {
+    y0: f64,
+    inv_height: f64,
+    starts: Vec<u32>,
+    edges: Vec<u32>,
+}
+
+impl EdgeBands {
+    /// Outlines with fewer edges are tested edge by edge.
+    const MIN_EDGES: usize = 16;
+    const MAX_BANDS: usize = 64;
+
+    fn new(outline: &[DVec2]) -> Option<EdgeBands> {
+        let n = outline.len();
+        if n < Self::MIN_EDGES {
+            return None;
+        }
+        let (lo, hi) = outline
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.y), hi.max(p.y))
+            });
+        let count = (n / 2).min(Self::MAX_BANDS);
+        let inv_height = count as f64 / (hi - lo);
+        if !inv_height.is_finite() || inv_height <= 0.0 {
+            return None;
+        }
+        let mut bands = EdgeBands {
+            y0: lo,
+            inv_height,
+            starts: vec![0; count + 1],
+            edges: Vec::new(),
+        };
+        let span = |i: usize| {
+            let (a, b) = (outline[i].y, outline[(i + 1) % n].y);
+            bands.band(a.min(b))..=bands.band(a.max(b))
+        };
+        let spans: Vec<_> = (0..n).map(span).collect();
+        let mut rows = vec![Vec::new(); count];
+        for (i, span) in spans.into_iter().enumerate() {
+            for row in &mut rows[span] {
+                row.push(i as u32);
+            }
+        }
+        for (k, row) in rows.iter().enumerate() {
+            bands.starts[k + 1] = bands.starts[k] + row.len() as u32;
+        }
+        bands.edges = rows.concat();
+        Some(bands)
+    }
+
+    /// The band of height `y`. It never decreases as `y` grows (rounding
+    /// included: subtraction, scaling by a positive number, `floor` and the
+    /// clamps are all monotone), so an edge filed under the bands of its
+    /// lowest and highest `y` is found from every `y` in between. NaN goes
+    /// to band 0, where no edge flips for it.
+    fn band(&self, y: f64) -> usize {
+        let last = self.starts.len() - 2;
+        (((y - self.y0) * self.inv_height).floor().max(0.0) as usize).min(last)
+    }
+
+    fn edges_at(&self, y: f64) -> &[u32] {
+        let k = self.band(y);
+        &self.edges[self.starts[k] as usize..self.starts[k + 1] as usize]
+    }
+
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<EdgeBands>() + (self.starts.capacity() + self.edges.capacity()) * 4
     }
 }
 
@@ -241,5 +346,49 @@ mod tests {
         let n = p.mean_value_normal(x, p.normals.as_ref().unwrap());
         let expect = DVec3::new(0.25, 0.25, 0.5);
         assert!((n - expect).length() < 1e-12, "{n:?}");
+    }
+
+    /// A gear-like outline with many edges: teeth of two radii.
+    fn gear(teeth: usize) -> Polygon {
+        let v: Vec<DVec3> = (0..teeth * 4)
+            .map(|i| {
+                let r = if (i / 2) % 2 == 0 { 1.0 } else { 0.8 };
+                let a = i as f64 * std::f64::consts::TAU / (teeth * 4) as f64;
+                DVec3::new(r * a.cos(), r * a.sin(), 0.25)
+            })
+            .collect();
+        Polygon::new(&v, None, 0).unwrap()
+    }
+
+    #[test]
+    fn banded_inside_test_matches_every_edge() {
+        let p = gear(36);
+        assert!(p.bands.is_some());
+        let every_edge =
+            |x: DVec2| (0..p.outline.len()).fold(false, |inside, i| inside ^ p.edge_flips(i, x));
+        let mut rng = crate::geometry::world_tests::Rng::new(11);
+        let mut inside = 0;
+        for i in 0..20000 {
+            // Vertex heights exactly, then random points.
+            let y = match i % 4 {
+                0 => p.outline[i / 4 % p.outline.len()].y,
+                _ => rng.range(-1.2, 1.2),
+            };
+            let x = DVec2::new(rng.range(-1.2, 1.2), y);
+            assert_eq!(p.contains(x), every_edge(x), "{x:?}");
+            inside += p.contains(x) as usize;
+        }
+        assert!(inside > 5000, "only {inside} inside");
+        assert!(!p.contains(DVec2::new(0.0, f64::NAN)));
+    }
+
+    #[test]
+    fn crossings_outside_the_range_are_skipped() {
+        let p = l_shape(None);
+        let (o, d) = down_at(0.5, 0.5);
+        assert_eq!(p.crossing_within(o, d, 0.0, 3.5), Some(3.0));
+        assert_eq!(p.crossing_within(o, d, 0.0, 3.0), None);
+        assert_eq!(p.crossing_within(o, d, 3.0, 9.0), None);
+        assert_eq!(gear(36).crossing_within(o, d, 0.0, 9.0), Some(2.75));
     }
 }

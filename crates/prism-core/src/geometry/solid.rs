@@ -144,6 +144,9 @@ pub struct Solid {
     to_object: DMat4,
     /// World-space diagonal of the bounds, for error bounds near the origin.
     size: f64,
+    /// A world ball around the solid (centre, radius), for rejecting lines
+    /// cheaply before `crossings`; see `may_cross`.
+    ball: (DVec3, f64),
 }
 
 impl Solid {
@@ -202,10 +205,63 @@ impl Solid {
             to_world,
             to_object,
             size: 0.0,
+            ball: (DVec3::ZERO, f64::INFINITY),
         };
         let (lo, hi) = solid.world_bounds();
         solid.size = (hi - lo).length();
+        solid.ball = solid.world_ball();
         Some(solid)
+    }
+
+    /// The sphere itself for similarity spheres; otherwise the ball about
+    /// the centre of the canonical bounds through their farthest corner.
+    /// Tori keep an infinite ball (no rejection): their quartic's roots are
+    /// not held to the few-ulp accuracy `may_cross` relies on.
+    fn world_ball(&self) -> (DVec3, f64) {
+        if let Placement::Round { center, inv_radius } = self.placement {
+            return (center, 1.0 / inv_radius);
+        }
+        if matches!(self.kind, SolidKind::Torus(_)) {
+            return (DVec3::ZERO, f64::INFINITY);
+        }
+        let (lo, hi) = self.local_bounds();
+        let center = self.to_world.transform_point3((lo + hi) * 0.5);
+        let radius = (0..8)
+            .map(|i| {
+                let corner = DVec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                (self.to_world.transform_point3(corner) - center).length()
+            })
+            .fold(0.0, f64::max);
+        (center, radius)
+    }
+
+    /// `false` only when the line `o + t·d` surely has no crossing with
+    /// `lo < t < hi`, i.e. when it misses the solid's ball or meets it only
+    /// outside that range; then `crossings` would report nothing in the
+    /// range either, so callers may skip it. The ball's radius is padded by
+    /// `1e-9` of itself plus `1e-12` of the distance to the line's origin:
+    /// about a thousand times the rounding of this test and of the
+    /// crossings themselves (a few ulps of `|t| + size/|d|`), so the answer
+    /// `false` holds for the rounded crossings too, not only the exact ones.
+    #[inline]
+    pub fn may_cross(&self, o: DVec3, d: DVec3, lo: f64, hi: f64) -> bool {
+        let (center, radius) = self.ball;
+        let w = center - o;
+        let r = radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs());
+        let inv_dd = 1.0 / d.length_squared();
+        let t_center = w.dot(d) * inv_dd;
+        let miss_sq = w.cross(d).length_squared() * inv_dd;
+        // Half the chord, squared, in units of `t`.
+        let half_sq = (r * r - miss_sq) * inv_dd;
+        let misses = half_sq < 0.0;
+        let beyond = t_center > hi && (t_center - hi) * (t_center - hi) > half_sq;
+        let before = t_center < lo && (lo - t_center) * (lo - t_center) > half_sq;
+        // Any NaN (an infinite ball, a zero direction) makes all three false.
+        !(misses || beyond || before)
     }
 
     pub fn is_closed(&self) -> bool {
@@ -535,6 +591,58 @@ mod tests {
             let general = solid.general_crossings(o, d);
             assert_eq!(fast.as_slice(), general.as_slice());
         }
+    }
+
+    #[test]
+    fn rejected_lines_have_no_crossing_in_range() {
+        let mut rng = Rng::new(31);
+        let mut rejected = 0;
+        for i in 0..20000 {
+            let kind = i % 5;
+            let mut solid = random_solid(&mut rng, kind);
+            if kind == 0 && i % 2 == 0 {
+                // A similarity sphere, whose ball is the sphere itself.
+                let shape = Shape::Sphere {
+                    center: rng.vec(-1.0, 1.0),
+                    radius: rng.range(0.01, 2.0),
+                };
+                let m = DMat4::from_translation(rng.vec(-50.0, 50.0))
+                    * DMat4::from_scale(DVec3::splat(rng.range(0.5, 2.0)));
+                solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
+                assert!(matches!(solid.placement, Placement::Round { .. }));
+            }
+            let (o, mut d) = line_through_bounds(&mut rng, &solid);
+            // Grazing lines: aim at a corner of the bounds, some further off.
+            if i % 3 == 0 {
+                let b = solid.bounds();
+                d = (b.max.as_dvec3() * rng.range(0.98, 1.02) - o).normalize();
+            }
+            let (lo, hi) = (rng.range(-5.0, 40.0), rng.range(0.0, 60.0));
+            if !solid.may_cross(o, d, lo, hi) {
+                rejected += 1;
+                let c = solid.crossings(o, d);
+                assert!(
+                    c.as_slice().iter().all(|c| !(c.t > lo && c.t < hi)),
+                    "kind {kind}: {c:?} in ({lo}, {hi})"
+                );
+            }
+            // Rejection is exact where it matters: the crossings decide.
+            let c = solid.crossings(o, d);
+            if c.as_slice().iter().any(|c| c.t > lo && c.t < hi) {
+                assert!(solid.may_cross(o, d, lo, hi));
+            }
+        }
+        assert!(rejected > 5000, "only {rejected} rejected");
+    }
+
+    #[test]
+    fn tori_and_zero_directions_are_never_rejected() {
+        let mut rng = Rng::new(3);
+        let torus = random_solid(&mut rng, 4);
+        assert!(torus.may_cross(DVec3::splat(1e3), DVec3::X, 0.0, 1.0));
+        let sphere = random_solid(&mut rng, 0);
+        assert!(sphere.may_cross(DVec3::splat(1e3), DVec3::ZERO, 0.0, 1.0));
+        assert!(!sphere.may_cross(DVec3::splat(1e3), DVec3::X, 0.0, f64::INFINITY));
     }
 
     #[test]

@@ -303,15 +303,18 @@ impl World {
         let shape = &self.shapes[i as usize];
         let (t, found) = match &shape.body {
             Body::Solid(s) => {
+                if !s.may_cross(q.o64, q.d64, 0.0, limit as f64) {
+                    return;
+                }
                 let crossings = s.crossings(q.o64, q.d64);
                 let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) else {
                     return;
                 };
                 (c.t as f32, Found::Solid(i, *c))
             }
-            Body::Polygon(p) => match p.crossing(q.o64, q.d64) {
-                Some(t) if t > 0.0 => (t as f32, Found::Polygon(i, t)),
-                _ => return,
+            Body::Polygon(p) => match p.crossing_within(q.o64, q.d64, 0.0, limit as f64) {
+                Some(t) => (t as f32, Found::Polygon(i, t)),
+                None => return,
             },
             Body::Csg(c) => match first_after_zero(&c.events(q.o64, q.d64), limit) {
                 Some((t, e)) => (t, Found::Csg(i, e)),
@@ -470,13 +473,16 @@ impl World {
         let on_segment = |t: f64| t > 0.0 && t < t_max;
         match &self.shapes[i as usize].body {
             Body::Solid(solid) => {
+                if !solid.may_cross(q.o64, q.d64, 0.0, t_max) {
+                    return None;
+                }
                 let c = solid.crossings(q.o64, q.d64);
                 let count = c.as_slice().iter().filter(|c| on_segment(c.t)).count();
                 self.cross(solid.material, count as u32, cutoff, s)
             }
-            Body::Polygon(p) => match p.crossing(q.o64, q.d64) {
-                Some(t) if on_segment(t) => self.cross(p.material, 1, cutoff, s),
-                _ => None,
+            Body::Polygon(p) => match p.crossing_within(q.o64, q.d64, 0.0, t_max) {
+                Some(_) => self.cross(p.material, 1, cutoff, s),
+                None => None,
             },
             Body::Csg(c) => {
                 let events = c.events(q.o64, q.d64);
