@@ -6,7 +6,7 @@
 
 use super::csg::{Csg, CsgNode, Leaf};
 use super::polygon::Polygon;
-use super::solid::Solid;
+use super::solid::{Ball, Solid};
 use super::triangle::TriangleSet;
 use crate::diagnostics::Diagnostic;
 use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
@@ -39,6 +39,16 @@ impl Body {
             Body::Solid(s) => s.bounds(),
             Body::Polygon(p) => p.bounds(),
             Body::Csg(c) => c.bounds(),
+        }
+    }
+
+    /// A ball for cheap rejection (`Ball::may_cross`): a solid's own;
+    /// polygons (whose plane crossing is cheap already, and loses accuracy
+    /// on grazing lines) and CSG are never rejected by it.
+    pub fn ball(&self) -> Ball {
+        match self {
+            Body::Solid(s) => s.ball(),
+            Body::Polygon(_) | Body::Csg(_) => Ball::EVERYWHERE,
         }
     }
 

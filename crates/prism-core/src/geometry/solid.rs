@@ -135,6 +135,45 @@ fn similarity_scale(m: DMat3) -> Option<f64> {
     (is_scaled_identity && scale_sq > 0.0).then(|| m.x_axis.length())
 }
 
+/// A ball that holds a shape, in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct Ball {
+    pub center: DVec3,
+    pub radius: f64,
+}
+
+impl Ball {
+    /// Holds everything: lines are never rejected.
+    pub const EVERYWHERE: Ball = Ball {
+        center: DVec3::ZERO,
+        radius: f64::INFINITY,
+    };
+
+    /// `false` only when the line `o + t·d` (`inv_dd = 1 / d·d`) surely has
+    /// no crossing with the shape inside with `lo < t < hi`, i.e. when it
+    /// misses the ball or meets it only outside that range; then the
+    /// shape's `crossings` report nothing in the range either, so callers
+    /// may skip them. The radius is padded by `1e-9` of itself plus `1e-12`
+    /// of the distance to the line's origin: about a thousand times the
+    /// rounding of this test and of the crossings themselves (a few ulps of
+    /// `|t| + size/|d|`), so the answer `false` holds for the rounded
+    /// crossings too, not only the exact ones.
+    #[inline]
+    pub fn may_cross(&self, o: DVec3, d: DVec3, inv_dd: f64, lo: f64, hi: f64) -> bool {
+        let w = self.center - o;
+        let r = self.radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs());
+        let t_center = w.dot(d) * inv_dd;
+        let miss_sq = w.cross(d).length_squared() * inv_dd;
+        // Half the chord, squared, in units of `t`.
+        let half_sq = (r * r - miss_sq) * inv_dd;
+        let misses = half_sq < 0.0;
+        let beyond = t_center > hi && (t_center - hi) * (t_center - hi) > half_sq;
+        let before = t_center < lo && (lo - t_center) * (lo - t_center) > half_sq;
+        // Any NaN (an infinite ball, a zero direction) makes all three false.
+        !(misses || beyond || before)
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Solid {
     pub kind: SolidKind,
@@ -144,9 +183,9 @@ pub struct Solid {
     to_object: DMat4,
     /// World-space diagonal of the bounds, for error bounds near the origin.
     size: f64,
-    /// A world ball around the solid (centre, radius), for rejecting lines
-    /// cheaply before `crossings`; see `may_cross`.
-    ball: (DVec3, f64),
+    /// A world ball around the solid, for rejecting lines cheaply before
+    /// `crossings`.
+    ball: Ball,
 }
 
 impl Solid {
@@ -205,7 +244,7 @@ impl Solid {
             to_world,
             to_object,
             size: 0.0,
-            ball: (DVec3::ZERO, f64::INFINITY),
+            ball: Ball::EVERYWHERE,
         };
         let (lo, hi) = solid.world_bounds();
         solid.size = (hi - lo).length();
@@ -217,12 +256,15 @@ impl Solid {
     /// the centre of the canonical bounds through their farthest corner.
     /// Tori keep an infinite ball (no rejection): their quartic's roots are
     /// not held to the few-ulp accuracy `may_cross` relies on.
-    fn world_ball(&self) -> (DVec3, f64) {
+    fn world_ball(&self) -> Ball {
         if let Placement::Round { center, inv_radius } = self.placement {
-            return (center, 1.0 / inv_radius);
+            return Ball {
+                center,
+                radius: 1.0 / inv_radius,
+            };
         }
         if matches!(self.kind, SolidKind::Torus(_)) {
-            return (DVec3::ZERO, f64::INFINITY);
+            return Ball::EVERYWHERE;
         }
         let (lo, hi) = self.local_bounds();
         let center = self.to_world.transform_point3((lo + hi) * 0.5);
@@ -236,32 +278,12 @@ impl Solid {
                 (self.to_world.transform_point3(corner) - center).length()
             })
             .fold(0.0, f64::max);
-        (center, radius)
+        Ball { center, radius }
     }
 
-    /// `false` only when the line `o + t·d` surely has no crossing with
-    /// `lo < t < hi`, i.e. when it misses the solid's ball or meets it only
-    /// outside that range; then `crossings` would report nothing in the
-    /// range either, so callers may skip it. The ball's radius is padded by
-    /// `1e-9` of itself plus `1e-12` of the distance to the line's origin:
-    /// about a thousand times the rounding of this test and of the
-    /// crossings themselves (a few ulps of `|t| + size/|d|`), so the answer
-    /// `false` holds for the rounded crossings too, not only the exact ones.
-    #[inline]
-    pub fn may_cross(&self, o: DVec3, d: DVec3, lo: f64, hi: f64) -> bool {
-        let (center, radius) = self.ball;
-        let w = center - o;
-        let r = radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs());
-        let inv_dd = 1.0 / d.length_squared();
-        let t_center = w.dot(d) * inv_dd;
-        let miss_sq = w.cross(d).length_squared() * inv_dd;
-        // Half the chord, squared, in units of `t`.
-        let half_sq = (r * r - miss_sq) * inv_dd;
-        let misses = half_sq < 0.0;
-        let beyond = t_center > hi && (t_center - hi) * (t_center - hi) > half_sq;
-        let before = t_center < lo && (lo - t_center) * (lo - t_center) > half_sq;
-        // Any NaN (an infinite ball, a zero direction) makes all three false.
-        !(misses || beyond || before)
+    /// The world ball around the solid, for `Ball::may_cross`.
+    pub fn ball(&self) -> Ball {
+        self.ball
     }
 
     pub fn is_closed(&self) -> bool {
@@ -593,6 +615,12 @@ mod tests {
         }
     }
 
+    fn may_cross(solid: &Solid, o: DVec3, d: DVec3, lo: f64, hi: f64) -> bool {
+        solid
+            .ball()
+            .may_cross(o, d, 1.0 / d.length_squared(), lo, hi)
+    }
+
     #[test]
     fn rejected_lines_have_no_crossing_in_range() {
         let mut rng = Rng::new(31);
@@ -618,7 +646,7 @@ mod tests {
                 d = (b.max.as_dvec3() * rng.range(0.98, 1.02) - o).normalize();
             }
             let (lo, hi) = (rng.range(-5.0, 40.0), rng.range(0.0, 60.0));
-            if !solid.may_cross(o, d, lo, hi) {
+            if !may_cross(&solid, o, d, lo, hi) {
                 rejected += 1;
                 let c = solid.crossings(o, d);
                 assert!(
@@ -629,7 +657,7 @@ mod tests {
             // Rejection is exact where it matters: the crossings decide.
             let c = solid.crossings(o, d);
             if c.as_slice().iter().any(|c| c.t > lo && c.t < hi) {
-                assert!(solid.may_cross(o, d, lo, hi));
+                assert!(may_cross(&solid, o, d, lo, hi));
             }
         }
         assert!(rejected > 5000, "only {rejected} rejected");
@@ -639,10 +667,16 @@ mod tests {
     fn tori_and_zero_directions_are_never_rejected() {
         let mut rng = Rng::new(3);
         let torus = random_solid(&mut rng, 4);
-        assert!(torus.may_cross(DVec3::splat(1e3), DVec3::X, 0.0, 1.0));
+        assert!(may_cross(&torus, DVec3::splat(1e3), DVec3::X, 0.0, 1.0));
         let sphere = random_solid(&mut rng, 0);
-        assert!(sphere.may_cross(DVec3::splat(1e3), DVec3::ZERO, 0.0, 1.0));
-        assert!(!sphere.may_cross(DVec3::splat(1e3), DVec3::X, 0.0, f64::INFINITY));
+        assert!(may_cross(&sphere, DVec3::splat(1e3), DVec3::ZERO, 0.0, 1.0));
+        assert!(!may_cross(
+            &sphere,
+            DVec3::splat(1e3),
+            DVec3::X,
+            0.0,
+            f64::INFINITY
+        ));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
-use super::solid::{Crossing, WorldSurface};
+use super::solid::{Ball, Crossing, WorldSurface};
 use super::triangle::{PackedTriangles, TriHit};
 use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
@@ -135,6 +135,9 @@ pub struct World {
     shape_bvh: Bvh,
     /// `shape_bvh`'s leaf order: indices into `shapes`.
     shape_order: Vec<u32>,
+    /// The shapes' balls in the same order, packed so that rejecting a
+    /// shape touches 32 bytes instead of the shape.
+    shape_balls: Vec<Ball>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
     bounds: Aabb,
@@ -179,6 +182,10 @@ impl World {
         Ok(World {
             tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
+            shape_balls: shape_order
+                .iter()
+                .map(|&i| flat.shapes[i as usize].body.ball())
+                .collect(),
             shapes: flat.shapes,
             shape_bvh,
             shape_order,
@@ -227,6 +234,7 @@ impl World {
                 .map(|s| s.body.memory_bytes())
                 .sum::<usize>()
             + self.shape_order.capacity() * 4
+            + self.shape_balls.capacity() * std::mem::size_of::<Ball>()
             + self.transmission.capacity() * 12
             + self.tri_bvh.memory_bytes()
             + self.shape_bvh.memory_bytes()
@@ -303,9 +311,6 @@ impl World {
         let shape = &self.shapes[i as usize];
         let (t, found) = match &shape.body {
             Body::Solid(s) => {
-                if !s.may_cross(q.o64, q.d64, 0.0, limit as f64) {
-                    return;
-                }
                 let crossings = s.crossings(q.o64, q.d64);
                 let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) else {
                     return;
@@ -473,9 +478,6 @@ impl World {
         let on_segment = |t: f64| t > 0.0 && t < t_max;
         match &self.shapes[i as usize].body {
             Body::Solid(solid) => {
-                if !solid.may_cross(q.o64, q.d64, 0.0, t_max) {
-                    return None;
-                }
                 let c = solid.crossings(q.o64, q.d64);
                 let count = c.as_slice().iter().filter(|c| on_segment(c.t)).count();
                 self.cross(solid.material, count as u32, cutoff, s)
@@ -529,6 +531,8 @@ struct Search<'a> {
     shade: Color,
     cutoff: f32,
     done: Option<Color>,
+    /// `1 / d·d` of the f64 direction, for `Ball::may_cross`.
+    inv_dd: f64,
 }
 
 impl<'a> Search<'a> {
@@ -540,6 +544,7 @@ impl<'a> Search<'a> {
             shade: Color::ONE,
             cutoff,
             done: None,
+            inv_dd: 1.0 / q.d64.length_squared(),
         }
     }
 }
@@ -580,9 +585,14 @@ impl Visitor for OnTriangles<'_, '_> {
 struct OnShapes<'s, 'a>(&'s mut Search<'a>);
 
 impl OnShapes<'_, '_> {
-    fn shapes(&self, start: u32, count: u32) -> &[u32] {
-        let s = start as usize;
-        &self.0.world.shape_order[s..s + count as usize]
+    /// Whether the line may cross the shape at leaf position `j` on
+    /// `(0, limit)`; when not, the shape surely has no crossing there and
+    /// is not looked at.
+    #[inline]
+    fn may_cross(&self, j: usize, limit: f64) -> bool {
+        let s = &*self.0;
+        let ball = &s.world.shape_balls[j];
+        ball.may_cross(s.q.o64, s.q.d64, s.inv_dd, 0.0, limit)
     }
 }
 
@@ -590,8 +600,10 @@ impl Visitor for OnShapes<'_, '_> {
     fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
         let s = &*self.0;
         let mut best = s.best;
-        for &i in self.shapes(start, count) {
-            s.world.test_shape(i, s.q, &mut best);
+        for j in start as usize..(start + count) as usize {
+            if self.may_cross(j, best.limit(s.q.t_max) as f64) {
+                s.world.test_shape(s.world.shape_order[j], s.q, &mut best);
+            }
         }
         self.0.best = best;
         best.t
@@ -600,7 +612,11 @@ impl Visitor for OnShapes<'_, '_> {
     fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
         let s = &*self.0;
         let mut shade = s.shade;
-        for &i in self.shapes(start, count) {
+        for j in start as usize..(start + count) as usize {
+            if !self.may_cross(j, s.q.t_max as f64) {
+                continue;
+            }
+            let i = s.world.shape_order[j];
             if let Some(done) = s.world.attenuate_shape(i, s.q, s.cutoff, &mut shade) {
                 self.0.done = Some(done);
                 return true;
