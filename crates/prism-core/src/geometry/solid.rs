@@ -621,30 +621,45 @@ mod tests {
             .may_cross(o, d, 1.0 / d.length_squared(), lo, hi)
     }
 
+    /// A similarity sphere, whose ball is the sphere itself.
+    fn round_sphere(rng: &mut Rng) -> Solid {
+        let shape = Shape::Sphere {
+            center: rng.vec(-1.0, 1.0),
+            radius: rng.range(0.01, 2.0),
+        };
+        let m = DMat4::from_translation(rng.vec(-50.0, 50.0))
+            * DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0))
+            * DMat4::from_scale(DVec3::splat(rng.range(0.5, 2.0)));
+        let solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
+        assert!(matches!(solid.placement, Placement::Round { .. }));
+        solid
+    }
+
+    /// A line tangent to the solid's ball give or take a relative
+    /// `1e-12 .. 1e-4` of its radius, either side, from 1 to 40 away.
+    fn grazing_line(rng: &mut Rng, solid: &Solid) -> (DVec3, DVec3) {
+        let Ball { center, radius } = solid.ball();
+        let (u, v) = rng.unit().any_orthonormal_pair();
+        let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+        let off = 1.0 + side * 10f64.powf(rng.range(-12.0, -4.0));
+        let touch = center + u * radius * off;
+        (touch - v * rng.range(1.0, 40.0), v)
+    }
+
     #[test]
     fn rejected_lines_have_no_crossing_in_range() {
         let mut rng = Rng::new(31);
         let mut rejected = 0;
-        for i in 0..20000 {
+        for i in 0..30000 {
             let kind = i % 5;
-            let mut solid = random_solid(&mut rng, kind);
-            if kind == 0 && i % 2 == 0 {
-                // A similarity sphere, whose ball is the sphere itself.
-                let shape = Shape::Sphere {
-                    center: rng.vec(-1.0, 1.0),
-                    radius: rng.range(0.01, 2.0),
-                };
-                let m = DMat4::from_translation(rng.vec(-50.0, 50.0))
-                    * DMat4::from_scale(DVec3::splat(rng.range(0.5, 2.0)));
-                solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
-                assert!(matches!(solid.placement, Placement::Round { .. }));
-            }
-            let (o, mut d) = line_through_bounds(&mut rng, &solid);
-            // Grazing lines: aim at a corner of the bounds, some further off.
-            if i % 3 == 0 {
-                let b = solid.bounds();
-                d = (b.max.as_dvec3() * rng.range(0.98, 1.02) - o).normalize();
-            }
+            let solid = match (kind, i % 2) {
+                (0, 0) => round_sphere(&mut rng),
+                _ => random_solid(&mut rng, kind),
+            };
+            let (o, d) = match i % 3 {
+                0 => grazing_line(&mut rng, &solid),
+                _ => line_through_bounds(&mut rng, &solid),
+            };
             let (lo, hi) = (rng.range(-5.0, 40.0), rng.range(0.0, 60.0));
             if !may_cross(&solid, o, d, lo, hi) {
                 rejected += 1;
@@ -654,13 +669,8 @@ mod tests {
                     "kind {kind}: {c:?} in ({lo}, {hi})"
                 );
             }
-            // Rejection is exact where it matters: the crossings decide.
-            let c = solid.crossings(o, d);
-            if c.as_slice().iter().any(|c| c.t > lo && c.t < hi) {
-                assert!(may_cross(&solid, o, d, lo, hi));
-            }
         }
-        assert!(rejected > 5000, "only {rejected} rejected");
+        assert!(rejected > 8000, "only {rejected} rejected");
     }
 
     #[test]
