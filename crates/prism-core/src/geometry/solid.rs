@@ -135,6 +135,45 @@ fn similarity_scale(m: DMat3) -> Option<f64> {
     (is_scaled_identity && scale_sq > 0.0).then(|| m.x_axis.length())
 }
 
+/// A ball that holds a shape, in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct Ball {
+    pub center: DVec3,
+    pub radius: f64,
+}
+
+impl Ball {
+    /// Holds everything: lines are never rejected.
+    pub const EVERYWHERE: Ball = Ball {
+        center: DVec3::ZERO,
+        radius: f64::INFINITY,
+    };
+
+    /// `false` only when the line `o + t·d` (`inv_dd = 1 / d·d`) surely has
+    /// no crossing with the shape inside with `lo < t < hi`, i.e. when it
+    /// misses the ball or meets it only outside that range; then the
+    /// shape's `crossings` report nothing in the range either, so callers
+    /// may skip them. The radius is padded by `1e-9` of itself plus `1e-12`
+    /// of the distance to the line's origin: about a thousand times the
+    /// rounding of this test and of the crossings themselves (a few ulps of
+    /// `|t| + size/|d|`), so the answer `false` holds for the rounded
+    /// crossings too, not only the exact ones.
+    #[inline]
+    pub fn may_cross(&self, o: DVec3, d: DVec3, inv_dd: f64, lo: f64, hi: f64) -> bool {
+        let w = self.center - o;
+        let r = self.radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs());
+        let t_center = w.dot(d) * inv_dd;
+        let miss_sq = w.cross(d).length_squared() * inv_dd;
+        // Half the chord, squared, in units of `t`.
+        let half_sq = (r * r - miss_sq) * inv_dd;
+        let misses = half_sq < 0.0;
+        let beyond = t_center > hi && (t_center - hi) * (t_center - hi) > half_sq;
+        let before = t_center < lo && (lo - t_center) * (lo - t_center) > half_sq;
+        // Any NaN (an infinite ball, a zero direction) makes all three false.
+        !(misses || beyond || before)
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Solid {
     pub kind: SolidKind,
@@ -144,6 +183,9 @@ pub struct Solid {
     to_object: DMat4,
     /// World-space diagonal of the bounds, for error bounds near the origin.
     size: f64,
+    /// A world ball around the solid, for rejecting lines cheaply before
+    /// `crossings`.
+    ball: Ball,
 }
 
 impl Solid {
@@ -202,10 +244,46 @@ impl Solid {
             to_world,
             to_object,
             size: 0.0,
+            ball: Ball::EVERYWHERE,
         };
         let (lo, hi) = solid.world_bounds();
         solid.size = (hi - lo).length();
+        solid.ball = solid.world_ball();
         Some(solid)
+    }
+
+    /// The sphere itself for similarity spheres; otherwise the ball about
+    /// the centre of the canonical bounds through their farthest corner.
+    /// Tori keep an infinite ball (no rejection): their quartic's roots are
+    /// not held to the few-ulp accuracy `may_cross` relies on.
+    fn world_ball(&self) -> Ball {
+        if let Placement::Round { center, inv_radius } = self.placement {
+            return Ball {
+                center,
+                radius: 1.0 / inv_radius,
+            };
+        }
+        if matches!(self.kind, SolidKind::Torus(_)) {
+            return Ball::EVERYWHERE;
+        }
+        let (lo, hi) = self.local_bounds();
+        let center = self.to_world.transform_point3((lo + hi) * 0.5);
+        let radius = (0..8)
+            .map(|i| {
+                let corner = DVec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                (self.to_world.transform_point3(corner) - center).length()
+            })
+            .fold(0.0, f64::max);
+        Ball { center, radius }
+    }
+
+    /// The world ball around the solid, for `Ball::may_cross`.
+    pub fn ball(&self) -> Ball {
+        self.ball
     }
 
     pub fn is_closed(&self) -> bool {
@@ -535,6 +613,80 @@ mod tests {
             let general = solid.general_crossings(o, d);
             assert_eq!(fast.as_slice(), general.as_slice());
         }
+    }
+
+    fn may_cross(solid: &Solid, o: DVec3, d: DVec3, lo: f64, hi: f64) -> bool {
+        solid
+            .ball()
+            .may_cross(o, d, 1.0 / d.length_squared(), lo, hi)
+    }
+
+    /// A similarity sphere, whose ball is the sphere itself.
+    fn round_sphere(rng: &mut Rng) -> Solid {
+        let shape = Shape::Sphere {
+            center: rng.vec(-1.0, 1.0),
+            radius: rng.range(0.01, 2.0),
+        };
+        let m = DMat4::from_translation(rng.vec(-50.0, 50.0))
+            * DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0))
+            * DMat4::from_scale(DVec3::splat(rng.range(0.5, 2.0)));
+        let solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
+        assert!(matches!(solid.placement, Placement::Round { .. }));
+        solid
+    }
+
+    /// A line tangent to the solid's ball give or take a relative
+    /// `1e-12 .. 1e-4` of its radius, either side, from 1 to 40 away.
+    fn grazing_line(rng: &mut Rng, solid: &Solid) -> (DVec3, DVec3) {
+        let Ball { center, radius } = solid.ball();
+        let (u, v) = rng.unit().any_orthonormal_pair();
+        let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+        let off = 1.0 + side * 10f64.powf(rng.range(-12.0, -4.0));
+        let touch = center + u * radius * off;
+        (touch - v * rng.range(1.0, 40.0), v)
+    }
+
+    #[test]
+    fn rejected_lines_have_no_crossing_in_range() {
+        let mut rng = Rng::new(31);
+        let mut rejected = 0;
+        for i in 0..30000 {
+            let kind = i % 5;
+            let solid = match (kind, i % 2) {
+                (0, 0) => round_sphere(&mut rng),
+                _ => random_solid(&mut rng, kind),
+            };
+            let (o, d) = match i % 3 {
+                0 => grazing_line(&mut rng, &solid),
+                _ => line_through_bounds(&mut rng, &solid),
+            };
+            let (lo, hi) = (rng.range(-5.0, 40.0), rng.range(0.0, 60.0));
+            if !may_cross(&solid, o, d, lo, hi) {
+                rejected += 1;
+                let c = solid.crossings(o, d);
+                assert!(
+                    c.as_slice().iter().all(|c| !(c.t > lo && c.t < hi)),
+                    "kind {kind}: {c:?} in ({lo}, {hi})"
+                );
+            }
+        }
+        assert!(rejected > 8000, "only {rejected} rejected");
+    }
+
+    #[test]
+    fn tori_and_zero_directions_are_never_rejected() {
+        let mut rng = Rng::new(3);
+        let torus = random_solid(&mut rng, 4);
+        assert!(may_cross(&torus, DVec3::splat(1e3), DVec3::X, 0.0, 1.0));
+        let sphere = random_solid(&mut rng, 0);
+        assert!(may_cross(&sphere, DVec3::splat(1e3), DVec3::ZERO, 0.0, 1.0));
+        assert!(!may_cross(
+            &sphere,
+            DVec3::splat(1e3),
+            DVec3::X,
+            0.0,
+            f64::INFINITY
+        ));
     }
 
     #[test]
