@@ -3,7 +3,7 @@
 //! ranges of the primitive order the build leaves behind.
 
 use crate::geometry::Aabb;
-use glam::{Vec3, Vec4};
+use glam::{Vec3, Vec4, Vec4Swizzles};
 use rayon::prelude::*;
 
 const BINS: usize = 16;
@@ -190,12 +190,16 @@ impl Box4 {
         }
     }
 
+    /// Surface area, zero when empty: `2 (xy + yz + zx)` of the extent,
+    /// the three products in one vector multiplication.
+    #[inline]
     fn area(&self) -> f32 {
-        let e = (self.max - self.min).truncate();
-        if e.min_element() < 0.0 {
+        let e = self.max - self.min;
+        if e.cmplt(Vec4::ZERO).bitmask() & 0b111 != 0 {
             return 0.0;
         }
-        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+        let p = e * e.yzxw();
+        2.0 * (p.x + p.y + p.z)
     }
 }
 
@@ -203,15 +207,19 @@ impl Box4 {
 /// order its leaves index; empty or non-finite bounds are left out (they
 /// can never be hit). `None` when nothing is left.
 pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)> {
+    // An indexed collect writes the items in place; filtering while
+    // collecting would gather chunks and copy them once more, serially.
     let mut items: Vec<Item> = bounds
         .par_iter()
         .enumerate()
-        .filter(|(_, b)| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
         .map(|(i, b)| Item {
             min: b.min.extend(f32::from_bits(i as u32)),
             max: b.max.extend(0.0),
         })
         .collect();
+    if !bounds.par_iter().all(can_be_hit) {
+        items.retain(|it| can_be_hit(&Box4::of(it).aabb()));
+    }
     if items.is_empty() {
         return None;
     }
@@ -227,6 +235,11 @@ pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)
         cost,
     );
     Some((root, items.iter().map(Item::index).collect()))
+}
+
+/// Empty or non-finite boxes are left out of the tree.
+fn can_be_hit(b: &Aabb) -> bool {
+    !b.is_empty() && b.min.is_finite() && b.max.is_finite()
 }
 
 /// The items' box and the box of their (doubled) centroids, in parallel
@@ -361,53 +374,87 @@ impl Binning {
     }
 }
 
+/// Per axis and bin: the box of the items binned there and their count.
 #[derive(Clone, Copy)]
-struct Bin {
-    bounds: Box4,
-    count: usize,
+struct Bins {
+    bounds: [[Box4; BINS]; 3],
+    counts: [[u32; BINS]; 3],
 }
 
-type Bins = [[Bin; BINS]; 3];
-
-fn bin_items(items: &[Item], binning: &Binning) -> Bins {
-    let empty = Bin {
-        bounds: Box4::EMPTY,
-        count: 0,
+impl Bins {
+    const EMPTY: Bins = Bins {
+        bounds: [[Box4::EMPTY; BINS]; 3],
+        counts: [[0; BINS]; 3],
     };
-    let mut bins = [[empty; BINS]; 3];
-    for it in items {
+
+    #[inline(always)]
+    fn add(&mut self, it: &Item, binning: &Binning) {
         let b = binning.bins(it.centroid2());
-        for (axis, axis_bins) in bins.iter_mut().enumerate() {
-            let bin = &mut axis_bins[b[axis]];
-            bin.bounds = bin.bounds.union(Box4::of(it));
-            bin.count += 1;
+        let item = Box4::of(it);
+        for (axis, &bin) in b.iter().enumerate() {
+            self.bounds[axis][bin] = self.bounds[axis][bin].union(item);
+            self.counts[axis][bin] += 1;
         }
     }
-    bins
+
+    fn merge(&mut self, o: &Bins) {
+        for axis in 0..3 {
+            for bin in 0..BINS {
+                self.bounds[axis][bin] = self.bounds[axis][bin].union(o.bounds[axis][bin]);
+                self.counts[axis][bin] += o.counts[axis][bin];
+            }
+        }
+    }
 }
 
-fn merge_bins(mut a: Bins, b: Bins) -> Bins {
-    for (a, b) in a.iter_mut().flatten().zip(b.iter().flatten()) {
-        a.bounds = a.bounds.union(b.bounds);
-        a.count += b.count;
+/// Ranges at least this long are binned into two sets of bins, even and
+/// odd items apart, merged at the end: consecutive items often fall into
+/// the same bins, and one set would make each update wait for the last.
+const INTERLEAVED_BINNING: usize = 256;
+
+/// Adds `items` to `bins` (filled in place: a returned set would be
+/// copied, and for small ranges that copy costs as much as the binning).
+fn bin_items(items: &[Item], binning: &Binning, bins: &mut Bins) {
+    if items.len() < INTERLEAVED_BINNING {
+        for it in items {
+            bins.add(it, binning);
+        }
+        return;
     }
-    a
+    let mut odd = Bins::EMPTY;
+    let pairs = items.chunks_exact(2);
+    for it in pairs.remainder() {
+        bins.add(it, binning);
+    }
+    for pair in pairs {
+        bins.add(&pair[0], binning);
+        odd.add(&pair[1], binning);
+    }
+    bins.merge(&odd);
 }
 
 /// The cheapest binned SAH split over the three axes (binned in one pass
 /// over the items), or `Leaf` when no split beats a leaf; `None` when all
 /// centroids coincide.
 fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -> Option<Decision> {
-    let bins = if items.len() < PARALLEL_BINNING {
-        bin_items(items, binning)
+    let mut bins = Bins::EMPTY;
+    if items.len() < PARALLEL_BINNING {
+        bin_items(items, binning, &mut bins);
     } else {
-        items
+        bins = items
             .par_chunks(PARALLEL_BINNING / 2)
-            .map(|chunk| bin_items(chunk, binning))
-            .reduce_with(merge_bins)?
-    };
+            .map(|chunk| {
+                let mut part = Bins::EMPTY;
+                bin_items(chunk, binning, &mut part);
+                part
+            })
+            .reduce_with(|mut a, b| {
+                a.merge(&b);
+                a
+            })?;
+    }
     let mut best: Option<(f32, usize, usize)> = None;
-    for (axis, bins) in bins.iter().enumerate() {
+    for (axis, (boxes, counts)) in bins.bounds.iter().zip(&bins.counts).enumerate() {
         if binning.scale[axis] == 0.0 {
             continue;
         }
@@ -417,16 +464,16 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         let mut n = 0;
         let mut right_n = [0usize; BINS];
         for i in (1..binning.bins).rev() {
-            acc = acc.union(bins[i].bounds);
-            n += bins[i].count;
+            acc = acc.union(boxes[i]);
+            n += counts[i] as usize;
             right_area[i] = acc.area();
             right_n[i] = n;
         }
         let mut left = Box4::EMPTY;
         let mut left_n = 0;
         for i in 1..binning.bins {
-            left = left.union(bins[i - 1].bounds);
-            left_n += bins[i - 1].count;
+            left = left.union(boxes[i - 1]);
+            left_n += counts[i - 1] as usize;
             if left_n == 0 || right_n[i] == 0 {
                 continue;
             }
@@ -451,22 +498,24 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
 type Sides = (usize, [(Box4, Box4); 2]);
 
 /// Reorders `items` so those with `left(item)` come first, bounding both
-/// sides on the way.
+/// sides on the way (in registers: a side chosen by index would go
+/// through memory, each item waiting for the previous one's store).
 fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> Sides {
-    let mut sides = [(Box4::EMPTY, Box4::EMPTY); 2];
+    let mut l = (Box4::EMPTY, Box4::EMPTY);
+    let mut r = (Box4::EMPTY, Box4::EMPTY);
     let mut mid = 0;
     for i in 0..items.len() {
         let it = items[i];
-        let goes_left = left(&it);
-        let side = &mut sides[!goes_left as usize];
-        side.0 = side.0.union(Box4::of(&it));
-        side.1 = side.1.grow(it.centroid2());
-        if goes_left {
-            items.swap(i, mid);
+        if left(&it) {
+            l = (l.0.union(Box4::of(&it)), l.1.grow(it.centroid2()));
+            items[i] = items[mid];
+            items[mid] = it;
             mid += 1;
+        } else {
+            r = (r.0.union(Box4::of(&it)), r.1.grow(it.centroid2()));
         }
     }
-    (mid, sides)
+    (mid, [l, r])
 }
 
 /// Splits at the median centroid along `axis` (by index when all

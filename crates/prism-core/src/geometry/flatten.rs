@@ -120,6 +120,10 @@ pub fn flatten(scene: &Scene, time: f64) -> Result<Flat, Diagnostic> {
     if !set.uvs.is_empty() {
         set.uvs.resize(set.positions.len(), Vec2::ZERO);
     }
+    // The world keeps these two: give back what `reserve_for` asked for
+    // vertices no triangle placed.
+    set.normals.shrink_to_fit();
+    set.uvs.shrink_to_fit();
     Ok(f.out)
 }
 
@@ -363,6 +367,7 @@ impl<'a> Flattener<'a> {
         let linear_ok = normal_matrix.is_some();
         self.remap.clear();
         self.remap.resize(mesh.positions.len(), u32::MAX);
+        self.reserve_for(mesh, tris.len());
         for tri in tris {
             let object = self.next_object();
             let in_range = tri.v.iter().all(|&v| (v as usize) < mesh.positions.len());
@@ -379,6 +384,23 @@ impl<'a> Flattener<'a> {
             set.objects.push(object);
         }
         Ok(())
+    }
+
+    /// Room for `tris` more triangles of `mesh` and the vertices they can
+    /// place, so the arrays are not copied again and again as they grow.
+    fn reserve_for(&mut self, mesh: &Mesh, tris: usize) {
+        let set = &mut self.out.tris;
+        set.indices.reserve(tris);
+        set.materials.reserve(tris);
+        set.objects.reserve(tris);
+        let vertices = mesh.positions.len().min(tris.saturating_mul(3));
+        set.positions.reserve(vertices);
+        if !mesh.normals.is_empty() {
+            set.normals.reserve(vertices);
+        }
+        if !mesh.uvs.is_empty() {
+            set.uvs.reserve(vertices);
+        }
     }
 
     fn place_vertex(
