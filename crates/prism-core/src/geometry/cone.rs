@@ -124,7 +124,8 @@ impl Frustum {
     /// The point snapped onto `part`, the outward normal, and a texture
     /// coordinate: side `u = φ/2π` about the axis, `v = z`; caps the disc
     /// mapped onto `[0,1]²`.
-    pub fn surface(&self, p: DVec3, part: u8) -> LocalSurface {
+    /// The side's `atan2` is skipped unless `with_uv`.
+    pub fn surface(&self, p: DVec3, part: u8, with_uv: bool) -> LocalSurface {
         match part {
             SIDE => {
                 let z = p.z.clamp(0.0, 1.0);
@@ -137,14 +138,19 @@ impl Frustum {
                 } else {
                     DVec3::new(x, y, -k * r)
                 };
-                let mut phi = y.atan2(x);
-                if phi < 0.0 {
-                    phi += 2.0 * PI;
-                }
+                let uv = if with_uv {
+                    let mut phi = y.atan2(x);
+                    if phi < 0.0 {
+                        phi += 2.0 * PI;
+                    }
+                    Vec2::new((phi / (2.0 * PI)) as f32, z as f32)
+                } else {
+                    Vec2::ZERO
+                };
                 LocalSurface {
                     p: DVec3::new(x, y, z),
                     n,
-                    uv: Vec2::new((phi / (2.0 * PI)) as f32, z as f32),
+                    uv,
                 }
             }
             _ => {
@@ -220,7 +226,7 @@ mod tests {
             r1: 0.0,
             capped: true,
         };
-        let s = f.surface(DVec3::new(0.5, 0.0, 0.5), SIDE);
+        let s = f.surface(DVec3::new(0.5, 0.0, 0.5), SIDE, true);
         assert_eq!(s.p, DVec3::new(0.5, 0.0, 0.5));
         let n = s.n.normalize();
         assert!((n - DVec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-12);

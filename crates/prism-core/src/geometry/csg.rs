@@ -159,7 +159,13 @@ impl Csg {
 
     /// World surface of a crossing: the leaf's own, flipped when the leaf
     /// is subtracted.
-    pub fn surface(&self, o: DVec3, d: DVec3, e: &Event) -> (WorldSurface, u32) {
+    pub fn surface(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        e: &Event,
+        with_uv: impl Fn(u32) -> bool,
+    ) -> (WorldSurface, u32) {
         let leaf = &self.leaves[e.leaf as usize];
         let mut s = leaf.solid.surface(
             o,
@@ -168,6 +174,7 @@ impl Csg {
                 t: e.t,
                 part: e.part,
             },
+            with_uv(leaf.solid.material),
         );
         if leaf.flip {
             s.ng = -s.ng;

@@ -386,16 +386,17 @@ impl Solid {
         }
     }
 
-    /// The world-space surface point of crossing `c` of the line `o + t·d`.
-    pub fn surface(&self, o: DVec3, d: DVec3, c: Crossing) -> WorldSurface {
+    /// The world-space surface point of crossing `c` of the line `o + t·d`;
+    /// its texture coordinate only `with_uv` (zero otherwise).
+    pub fn surface(&self, o: DVec3, d: DVec3, c: Crossing, with_uv: bool) -> WorldSurface {
         let oc = self.to_object.transform_point3(o);
         let dc = self.to_object.transform_vector3(d);
         let approx = oc + c.t * dc;
         let local = match &self.kind {
-            SolidKind::Sphere => sphere::surface(approx),
+            SolidKind::Sphere => sphere::surface(approx, with_uv),
             SolidKind::Box => boxes::surface(approx, c.part),
-            SolidKind::Cone(f) => f.surface(approx, c.part),
-            SolidKind::Torus(t) => t.surface(approx),
+            SolidKind::Cone(f) => f.surface(approx, c.part, with_uv),
+            SolidKind::Torus(t) => t.surface(approx, with_uv),
         };
         let p = self.to_world.transform_point3(local.p);
         // The inverse transpose is built per hit rather than stored, to keep
@@ -492,7 +493,7 @@ mod tests {
                     let on_line = o + x.t * d;
                     let local = solid.to_object.transform_point3(on_line);
                     assert!(residual(&solid.kind, local) < 1e-9, "kind {kind}: {local}");
-                    let w = solid.surface(o, d, *x);
+                    let w = solid.surface(o, d, *x, true);
                     assert!((w.p.as_dvec3() - on_line).length() < 1e-5, "kind {kind}");
                     assert!((w.ng.length() - 1.0).abs() < 1e-6);
                     found += 1;
@@ -511,7 +512,7 @@ mod tests {
                 let (o, d) = line_through_bounds(&mut rng, &solid);
                 let crossings = solid.crossings(o, d);
                 for (i, x) in crossings.as_slice().iter().enumerate() {
-                    let ng = solid.surface(o, d, *x).ng.as_dvec3();
+                    let ng = solid.surface(o, d, *x, false).ng.as_dvec3();
                     // Entries face the ray, exits face away from it.
                     let entering = i % 2 == 0;
                     let facing = ng.dot(d);

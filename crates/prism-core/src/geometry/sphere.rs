@@ -34,18 +34,21 @@ pub fn crossings(o: DVec3, d: DVec3, out: &mut Crossings) {
 /// growing toward `-z` (counter-clockwise seen from `+y`), `v = θ/π` with `θ`
 /// measured from the `-y` pole, so `v = 0` at the bottom, `1` at the top and
 /// an image maps upright (its bottom row, `v = 0`, at the south pole).
-pub fn surface(p: DVec3) -> LocalSurface {
+/// The texture coordinate is left zero unless `with_uv` (its `atan2` and
+/// `acos` are a good part of a hit's cost, wasted on untextured materials).
+pub fn surface(p: DVec3, with_uv: bool) -> LocalSurface {
     let n = p.normalize_or(DVec3::Y);
+    let uv = if with_uv { uv(n) } else { Vec2::ZERO };
+    LocalSurface { p: n, n, uv }
+}
+
+fn uv(n: DVec3) -> Vec2 {
     let mut phi = (-n.z).atan2(n.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }
     let theta = (-n.y).clamp(-1.0, 1.0).acos();
-    LocalSurface {
-        p: n,
-        n,
-        uv: Vec2::new((phi / (2.0 * PI)) as f32, (theta / PI) as f32),
-    }
+    Vec2::new((phi / (2.0 * PI)) as f32, (theta / PI) as f32)
 }
 
 #[cfg(test)]
@@ -69,11 +72,12 @@ mod tests {
 
     #[test]
     fn uv_origin_and_poles() {
-        let on_x = surface(DVec3::X);
+        let on_x = surface(DVec3::X, true);
         assert_eq!(on_x.uv, Vec2::new(0.0, 0.5));
-        let on_minus_z = surface(DVec3::NEG_Z);
+        let on_minus_z = surface(DVec3::NEG_Z, true);
         assert!((on_minus_z.uv.x - 0.25).abs() < 1e-7);
-        assert_eq!(surface(DVec3::Y).uv.y, 1.0);
-        assert_eq!(surface(DVec3::NEG_Y).uv.y, 0.0);
+        assert_eq!(surface(DVec3::Y, true).uv.y, 1.0);
+        assert_eq!(surface(DVec3::NEG_Y, true).uv.y, 0.0);
+        assert_eq!(surface(DVec3::X, false).uv, Vec2::ZERO, "not asked for");
     }
 }

@@ -107,11 +107,19 @@ impl Torus {
     /// The point projected onto the tube, the outward normal (away from the
     /// tube's centre line), and `u` = angle about the axis / 2π,
     /// `v` = angle around the tube / 2π (0 on the outer equator).
-    pub fn surface(&self, p: DVec3) -> LocalSurface {
+    /// The two `atan2`s of the texture coordinate are skipped unless `with_uv`.
+    pub fn surface(&self, p: DVec3, with_uv: bool) -> LocalSurface {
         let radial = glam::DVec2::new(p.x, p.y).normalize_or(glam::DVec2::X);
         let center = DVec3::new(radial.x * self.ring, radial.y * self.ring, 0.0);
         let out = (p - center).normalize_or(DVec3::new(radial.x, radial.y, 0.0));
         let q = center + out * self.tube;
+        if !with_uv {
+            return LocalSurface {
+                p: q,
+                n: out,
+                uv: Vec2::ZERO,
+            };
+        }
         let mut u = radial.y.atan2(radial.x);
         if u < 0.0 {
             u += 2.0 * PI;
@@ -315,7 +323,7 @@ mod tests {
 
     #[test]
     fn surface_projects_onto_the_tube() {
-        let s = torus().surface(DVec3::new(0.0, 1.3, 0.01));
+        let s = torus().surface(DVec3::new(0.0, 1.3, 0.01), true);
         assert!(torus().implicit(s.p).abs() < 1e-14);
         assert!(s.n.y > 0.99);
     }

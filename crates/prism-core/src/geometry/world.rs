@@ -140,6 +140,9 @@ pub struct World {
     shape_balls: Vec<Ball>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
+    /// Per material: whether it has a texture (hits on other materials
+    /// skip their texture coordinate's trigonometry).
+    textured: Vec<bool>,
     bounds: Aabb,
     objects: u32,
     degenerate_shapes: usize,
@@ -190,6 +193,11 @@ impl World {
             shape_bvh,
             shape_order,
             transmission: scene.materials.iter().map(|m| m.transmission).collect(),
+            textured: scene
+                .materials
+                .iter()
+                .map(|m| m.texture.is_some())
+                .collect(),
             bounds,
             objects: flat.objects,
             degenerate_shapes: flat.degenerate_shapes,
@@ -236,6 +244,7 @@ impl World {
             + self.shape_order.capacity() * 4
             + self.shape_balls.capacity() * std::mem::size_of::<Ball>()
             + self.transmission.capacity() * 12
+            + self.textured.capacity()
             + self.tri_bvh.memory_bytes()
             + self.shape_bvh.memory_bytes()
     }
@@ -243,6 +252,15 @@ impl World {
     /// Nodes of the acceleration structures (8-wide), for `prism info`.
     pub fn bvh_node_count(&self) -> usize {
         self.tri_bvh.node_count() + self.shape_bvh.node_count()
+    }
+
+    /// Unknown materials (out of range) count as textured: the renderer
+    /// decides what they look like.
+    fn textured(&self, material: u32) -> bool {
+        self.textured
+            .get(material as usize)
+            .copied()
+            .unwrap_or(true)
     }
 
     /// Rays from far outside the world (a camera 2.7e5 units away) start
@@ -351,14 +369,14 @@ impl World {
                 let Body::Solid(s) = &self.shapes[i as usize].body else {
                     return None;
                 };
-                let w = s.surface(q.o64, q.d64, c);
+                let w = s.surface(q.o64, q.d64, c, self.textured(s.material));
                 solid_hit(w, s.material, object(i), s.is_closed())
             }
             Found::Csg(i, e) => {
                 let Body::Csg(c) = &self.shapes[i as usize].body else {
                     return None;
                 };
-                let (w, material) = c.surface(q.o64, q.d64, &e);
+                let (w, material) = c.surface(q.o64, q.d64, &e, |m| self.textured(m));
                 solid_hit(w, material, object(i), true)
             }
             Found::Polygon(i, t) => {
