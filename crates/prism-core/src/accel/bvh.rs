@@ -8,6 +8,7 @@ pub use super::build::LeafCost;
 #[cfg(test)]
 use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
+use super::pages::huge_page_vec;
 use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
 use crate::geometry::{Aabb, Ray};
 use std::mem::MaybeUninit;
@@ -73,7 +74,7 @@ impl Bvh {
         let mut bvh = Bvh {
             // About one wide node per 40 primitives (leaves of ~7, six
             // children per node); what is not used is given back.
-            nodes: Vec::with_capacity(order.len() / 32 + 1),
+            nodes: huge_page_vec(order.len() / 32 + 1),
             root: None,
         };
         bvh.root = Some(bvh.collapse(&root));
@@ -203,6 +204,22 @@ impl Bvh {
         self.any_with::<super::simd::Avx2>(ray, t_max, visitor)
     }
 
+    /// Starts loading node `r` (not a leaf), which the traversal has just
+    /// put on top of its stack: the next pop often takes it, and by then
+    /// its boxes are on their way (a hint only, no effect on results).
+    #[inline(always)]
+    fn prefetch_node(&self, r: Ref) {
+        #[cfg(target_arch = "x86_64")]
+        if r & LEAF == 0 {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let node = self.nodes.as_ptr().wrapping_add(r as usize).cast::<i8>();
+            for line in 0..4 {
+                // SAFETY: prefetching reads nothing and never faults.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(node.wrapping_add(64 * line)) };
+            }
+        }
+    }
+
     #[inline(always)]
     fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
@@ -232,6 +249,7 @@ impl Bvh {
                         let (ta, tb) = (near[first], near[second]);
                         let (next, far) = if tb < ta { (b, (a, ta)) } else { (a, (b, tb)) };
                         stack.push(far);
+                        self.prefetch_node(far.0);
                         at = next;
                         continue;
                     }
@@ -250,6 +268,7 @@ impl Bvh {
                     for &h in &hits[..n - 1] {
                         stack.push(h);
                     }
+                    self.prefetch_node(hits[n - 2].0);
                     at = hits[n - 1].0;
                     continue;
                 }

@@ -5,12 +5,14 @@
 //!   any-hit traversals.
 //! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
 //!   a portable fallback with bit-identical results).
+//! * `pages`: the big arrays on transparent huge pages.
 //!
 //! The BVH knows primitives only by index and bounds; the world decides
 //! what a primitive is and how to intersect it (a `Visitor`).
 
 mod build;
 mod bvh;
+pub(crate) mod pages;
 pub mod simd;
 
 pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};

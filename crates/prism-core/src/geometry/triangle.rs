@@ -7,6 +7,7 @@
 
 use super::error::gamma;
 use super::{Aabb, SurfaceHit};
+use crate::accel::pages::huge_page_vec;
 use crate::accel::simd::{Corners8, LANES};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -106,24 +107,22 @@ impl PackedTriangles {
             let (start, count) = leaves[k];
             (lane < count as usize).then(|| order[start as usize + lane] as usize)
         };
-        let blocks = (0..leaves.len())
-            .into_par_iter()
-            .map(|k| {
-                let mut b = Corners8 {
-                    c: [[f32::NAN; LANES]; 9],
-                };
-                for lane in 0..LANES {
-                    if let Some(tri) = slot(k, lane) {
-                        for (corner, v) in set.vertices(tri).iter().enumerate() {
-                            for axis in 0..3 {
-                                b.c[3 * corner + axis][lane] = v[axis];
-                            }
+        let mut blocks = huge_page_vec(leaves.len());
+        blocks.par_extend((0..leaves.len()).into_par_iter().map(|k| {
+            let mut b = Corners8 {
+                c: [[f32::NAN; LANES]; 9],
+            };
+            for lane in 0..LANES {
+                if let Some(tri) = slot(k, lane) {
+                    for (corner, v) in set.vertices(tri).iter().enumerate() {
+                        for axis in 0..3 {
+                            b.c[3 * corner + axis][lane] = v[axis];
                         }
                     }
                 }
-                b
-            })
-            .collect();
+            }
+            b
+        }));
         let per_slot = |pick: &(dyn Fn(usize) -> u32 + Sync), unused: u32| -> Vec<u32> {
             (0..leaves.len() * LANES)
                 .into_par_iter()
@@ -171,6 +170,22 @@ impl PackedTriangles {
     #[inline(always)]
     pub fn block(&self, k: usize) -> &Corners8 {
         &self.blocks[k]
+    }
+
+    /// Starts loading the material and object ids of block `k` (a hint,
+    /// no effect on results).
+    #[inline(always)]
+    pub fn prefetch_ids(&self, k: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let first = k * LANES;
+            for ids in [&self.materials, &self.objects] {
+                // SAFETY: prefetching reads nothing and never faults, even
+                // for an address outside the array.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(ids.as_ptr().wrapping_add(first).cast()) };
+            }
+        }
     }
 
     #[cfg(test)]

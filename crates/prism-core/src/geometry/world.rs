@@ -115,6 +115,19 @@ struct Query {
     t_max: f32,
 }
 
+impl Query {
+    fn unshifted(ray: &Ray, t_max: f32) -> Query {
+        Query {
+            o: ray.origin,
+            d: ray.dir,
+            o64: ray.origin.as_dvec3(),
+            d64: ray.dir.as_dvec3(),
+            t_shift: 0.0,
+            t_max,
+        }
+    }
+}
+
 /// Triangles are tested eight at a time (one SIMD test per leaf).
 const TRIANGLE_LEAVES: LeafCost = LeafCost {
     block: 8,
@@ -241,14 +254,15 @@ impl World {
     /// at the world's bounds instead, a little before them: the f32 and
     /// f64 arithmetic then works with numbers of the scene's own size.
     fn prepare(&self, ray: &Ray, t_max: f32) -> Query {
-        let mut q = Query {
-            o: ray.origin,
-            d: ray.dir,
-            o64: ray.origin.as_dvec3(),
-            d64: ray.dir.as_dvec3(),
-            t_shift: 0.0,
-            t_max,
-        };
+        if self.starts_near(ray) {
+            return Query::unshifted(ray, t_max);
+        }
+        self.prepare_exact(ray, t_max)
+    }
+
+    /// `prepare` without the f32 shortcut: the f64 box math decides.
+    fn prepare_exact(&self, ray: &Ray, t_max: f32) -> Query {
+        let mut q = Query::unshifted(ray, t_max);
         if self.bounds.is_empty() {
             return q;
         }
@@ -270,6 +284,24 @@ impl World {
         q
     }
 
+    /// A cheap f32 test that `prepare` would not move `ray`'s origin: on
+    /// every axis the origin is at most `diag · |d|` outside the bounds'
+    /// slab, so the ray reaches each slab by `t ≤ diag`, before the `1.01 ·
+    /// diag` a shift needs (the margin swamps the few ulps of relative
+    /// rounding here). Most rays (all that start inside the world or near
+    /// it) skip the f64 box math. Non-finite origins and bounds, NaN
+    /// directions fail the test and take the exact path.
+    #[inline(always)]
+    fn starts_near(&self, ray: &Ray) -> bool {
+        if self.bounds.is_empty() {
+            return false;
+        }
+        let (lo, hi, o) = (self.bounds.min, self.bounds.max, ray.origin);
+        let diag = (hi - lo).length();
+        let dist = (lo - o).max(o - hi).max(Vec3::ZERO);
+        diag < f32::INFINITY && o.is_finite() && dist.cmple(diag * ray.dir.abs()).all()
+    }
+
     /// Offers the hits of the first `count` triangles of block `block`.
     #[inline(always)]
     fn test_triangles<K: Kernel>(&self, block: u32, count: u32, q: &Query, best: &mut Closest) {
@@ -278,6 +310,11 @@ impl World {
         let s = block as usize * LANES;
         let tris = self.tris.block(block as usize);
         let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & ((1 << count) - 1);
+        if mask != 0 {
+            // The hit record will want this block's ids: start their
+            // (likely cache-missing) loads while the traversal goes on.
+            self.tris.prefetch_ids(block as usize);
+        }
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
             mask &= mask - 1;
@@ -602,5 +639,58 @@ impl Visitor for OnShapes<'_, '_> {
         }
         self.0.shade = shade;
         false
+    }
+}
+
+#[cfg(test)]
+mod prepare_tests {
+    use super::*;
+    use crate::geometry::world_tests::{scene_with, sphere};
+
+    /// xorshift: deterministic test numbers in `[0, 1)`.
+    fn next(state: &mut u64) -> f32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    #[test]
+    fn the_f32_shortcut_only_skips_rays_the_f64_path_would_not_move() {
+        let world = World::build(
+            &scene_with(vec![sphere(DVec3::new(3.0, -1.0, 2.0), 1.5, 0)]),
+            0.0,
+        )
+        .unwrap();
+        let mut state = 0x2545F4914F6CDD1D;
+        let (mut near, mut shifted) = (0, 0);
+        for i in 0..200_000 {
+            // Origins from inside the world to 1e6 away, directions with
+            // tiny, zero and huge components.
+            let scale = [1.0, 5.0, 30.0, 1e3, 1e6][i % 5];
+            let mut v = |s: f32| (next(&mut state) - 0.5) * 2.0 * s;
+            let o = Vec3::new(3.0 + v(scale), -1.0 + v(scale), 2.0 + v(scale));
+            let mut d = Vec3::new(v(1.0), v(1.0), v(1.0));
+            match i % 7 {
+                0 => d.x = 0.0,
+                1 => d.y *= 1e-7,
+                2 => d *= 1e20,
+                _ => {}
+            }
+            let ray = Ray::new(o, d);
+            let exact = world.prepare_exact(&ray, f32::INFINITY);
+            shifted += (exact.t_shift != 0.0) as u32;
+            if world.starts_near(&ray) {
+                near += 1;
+                assert_eq!(exact.t_shift, 0.0, "{o} {d}");
+                assert_eq!(exact.o, o);
+            }
+        }
+        assert!(near > 50_000 && shifted > 50_000, "{near} {shifted}");
+        // Non-finite input takes the exact path.
+        for o in [Vec3::NAN, Vec3::splat(f32::INFINITY)] {
+            assert!(!world.starts_near(&Ray::new(o, Vec3::X)));
+        }
+        assert!(!world.starts_near(&Ray::new(Vec3::new(3.0, -1.0, 2.0), Vec3::NAN)));
     }
 }
