@@ -5,7 +5,8 @@
 use glam::{DVec3, Vec3};
 use std::path::PathBuf;
 
-/// `MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]`
+/// `MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]
+/// [--sets primary,incoherent,…]`
 pub struct Args {
     pub mesh: PathBuf,
     pub width: usize,
@@ -16,12 +17,15 @@ pub struct Args {
     pub vhalf_deg: f64,
     pub threads: Vec<usize>,
     pub repeats: usize,
+    /// Names of the ray sets to cast; empty for all.
+    pub sets: Vec<String>,
 }
 
 pub fn parse_args() -> Result<Args, String> {
     let mut pos = Vec::new();
     let mut threads = vec![1, 2];
     let mut repeats = 5;
+    let mut sets = Vec::new();
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -39,12 +43,16 @@ pub fn parse_args() -> Result<Args, String> {
                     .and_then(|r| r.parse().ok())
                     .ok_or("--repeats needs a number")?
             }
+            "--sets" => {
+                let list = it.next().ok_or("--sets needs a list")?;
+                sets = list.split(',').map(String::from).collect();
+            }
             _ => pos.push(a),
         }
     }
     if pos.len() != 13 {
         return Err(
-            "usage: MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5]"
+            "usage: MESH W H EX EY EZ LX LY LZ UX UY UZ VHALF_DEG [--threads 1,2] [--repeats 5] [--sets primary,incoherent,...]"
                 .into(),
         );
     }
@@ -63,6 +71,7 @@ pub fn parse_args() -> Result<Args, String> {
         vhalf_deg: n(12)?,
         threads,
         repeats: repeats.max(1),
+        sets,
     })
 }
 
@@ -118,10 +127,39 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Builds the acceleration structure (`build`, timed up to three times) and
-/// casts both ray sets `args.repeats` times on a pool of each thread count
-/// of `args`, printing one JSON line per (ray set, thread count) with
-/// `peer` as its name. `hit` returns the closest hit distance of one ray.
+/// The primary rays' order of the Embree benchmark's packets
+/// (`embree3_rays.c`, `intersect16c`): 4×4 pixel tiles, tiles row-major,
+/// row-major inside a tile (partial tiles at the edges hold fewer pixels).
+pub fn tile_order(width: usize, height: usize) -> Vec<usize> {
+    let mut order = Vec::with_capacity(width * height);
+    for ty in (0..height).step_by(4) {
+        for tx in (0..width).step_by(4) {
+            for y in ty..(ty + 4).min(height) {
+                order.extend((tx..(tx + 4).min(width)).map(|x| y * width + x));
+            }
+        }
+    }
+    order
+}
+
+/// Hit count and sum of hit distances of a chunk of rays.
+pub type Cast<'a, R, W> = &'a (dyn Fn(&W, &[R]) -> (usize, f64) + Sync);
+
+/// One ray set to time: its JSON name, the rays, how a chunk is cast.
+pub struct RaySet<'a, R, W> {
+    pub name: &'a str,
+    pub rays: &'a [R],
+    pub cast: Cast<'a, R, W>,
+}
+
+/// `(hits, sum of distances)` of `rays`, one `hit` query per ray.
+pub fn per_ray<W, R>(world: &W, rays: &[R], hit: impl Fn(&W, &R) -> Option<f32>) -> (usize, f64) {
+    rays.iter()
+        .filter_map(|r| hit(world, r))
+        .fold((0, 0.0), |(n, s), t| (n + 1, s + t as f64))
+}
+
+/// `run_sets` with the two ray sets of RAYS.md cast one ray at a time.
 pub fn run<R: Sync, W: Send + Sync>(
     args: &Args,
     peer: &str,
@@ -129,6 +167,32 @@ pub fn run<R: Sync, W: Send + Sync>(
     incoherent: &[R],
     build: impl Fn() -> W + Sync,
     hit: impl Fn(&W, &R) -> Option<f32> + Sync,
+) {
+    let cast = |w: &W, rays: &[R]| per_ray(w, rays, &hit);
+    let sets = [
+        RaySet {
+            name: "primary",
+            rays: primary,
+            cast: &cast,
+        },
+        RaySet {
+            name: "incoherent",
+            rays: incoherent,
+            cast: &cast,
+        },
+    ];
+    run_sets(args, peer, &sets, build)
+}
+
+/// Builds the acceleration structure (`build`, timed up to three times) and
+/// casts every ray set `args.repeats` times on a pool of each thread count
+/// of `args` (chunks of 4096 rays, a multiple of any packet size), printing
+/// one JSON line per (ray set, thread count) with `peer` as its name.
+pub fn run_sets<R: Sync, W: Send + Sync>(
+    args: &Args,
+    peer: &str,
+    sets: &[RaySet<R, W>],
+    build: impl Fn() -> W + Sync,
 ) {
     use rayon::prelude::*;
     use std::time::Instant;
@@ -147,19 +211,16 @@ pub fn run<R: Sync, W: Send + Sync>(
                 built = Some(w);
             }
             let world = built.expect("built at least once");
-            for (name, rays) in [("primary", primary), ("incoherent", incoherent)] {
+            let wanted = |s: &&RaySet<R, W>| args.sets.is_empty() || args.sets.iter().any(|n| n == s.name);
+            for set in sets.iter().filter(wanted) {
+                let (name, rays) = (set.name, set.rays);
                 let mut times = Vec::new();
                 let mut result = (0usize, 0.0f64);
                 for _ in 0..args.repeats {
                     let t0 = Instant::now();
                     result = rays
                         .par_chunks(4096)
-                        .map(|chunk| {
-                            chunk
-                                .iter()
-                                .filter_map(|r| hit(&world, r))
-                                .fold((0, 0.0), |(n, s), t| (n + 1, s + t as f64))
-                        })
+                        .map(|chunk| (set.cast)(&world, chunk))
                         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
                     times.push(t0.elapsed().as_secs_f64());
                 }

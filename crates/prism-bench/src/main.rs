@@ -4,11 +4,16 @@
 //! rays and seeded incoherent rays) through prism's world/BVH and prints one
 //! JSON line per (ray set, thread count): build time, median trace time,
 //! Mrays/s, hit count and the sum of hit distances, to compare with the
-//! Embree benchmark's figures in the same run.
+//! Embree benchmark's figures in the same run. A third set,
+//! `primary_packets`, casts the primary rays in 4×4 pixel tiles through
+//! `World::intersect_packet` (sixteen rays a packet), as Embree's
+//! `rtcIntersect16` coherent packets do.
 
 use glam::Vec3;
-use prism_bench::{incoherent_rays, parse_args, primary_rays, run};
-use prism_core::geometry::{Ray, World};
+use prism_bench::{
+    incoherent_rays, parse_args, per_ray, primary_rays, run_sets, tile_order, RaySet,
+};
+use prism_core::geometry::{Ray, SurfaceHit, World};
 use prism_core::reader::{load, LoadOptions};
 
 fn main() {
@@ -35,12 +40,38 @@ fn main() {
         |v: Vec<(Vec3, Vec3)>| -> Vec<Ray> { v.into_iter().map(|(o, d)| Ray::new(o, d)).collect() };
     let primary = to_rays(primary_rays(&args));
     let incoherent = to_rays(incoherent_rays(args.width * args.height, lo, hi));
-    run(
-        &args,
-        "prism",
-        &primary,
-        &incoherent,
-        || World::build(&scene, 0.0).expect("world"),
-        |world, r| world.intersect(r, f32::INFINITY).map(|h| h.t),
-    );
+    let tiled: Vec<Ray> = tile_order(args.width, args.height)
+        .into_iter()
+        .map(|i| primary[i])
+        .collect();
+    let single = |w: &World, rays: &[Ray]| {
+        per_ray(w, rays, |w, r| w.intersect(r, f32::INFINITY).map(|h| h.t))
+    };
+    let packets = |w: &World, rays: &[Ray]| {
+        let mut out: Vec<Option<SurfaceHit>> = vec![None; rays.len()];
+        w.intersect_packet(rays, f32::INFINITY, &mut out);
+        out.iter()
+            .flatten()
+            .fold((0, 0.0), |(n, s), h| (n + 1, s + h.t as f64))
+    };
+    let sets = [
+        RaySet {
+            name: "primary",
+            rays: &primary,
+            cast: &single,
+        },
+        RaySet {
+            name: "incoherent",
+            rays: &incoherent,
+            cast: &single,
+        },
+        RaySet {
+            name: "primary_packets",
+            rays: &tiled,
+            cast: &packets,
+        },
+    ];
+    run_sets(&args, "prism", &sets, || {
+        World::build(&scene, 0.0).expect("world")
+    });
 }

@@ -28,6 +28,11 @@ fn leaf_range(r: Ref) -> (u32, u32) {
     ((r & !LEAF) >> 3, (r & 7) + 1)
 }
 
+/// `(start, count)` when `r` is a leaf reference, for `accel::packet`.
+pub(super) fn leaf_of(r: u32) -> Option<(u32, u32)> {
+    (r & LEAF != 0).then(|| leaf_range(r))
+}
+
 /// 256 bytes: the children's boxes (empty slots hold empty boxes and are
 /// masked out by `valid`), their references.
 #[derive(Clone, Copy, Debug)]
@@ -144,6 +149,18 @@ impl Bvh {
             }
         }
         leaves.iter().map(|&(s, c, _, _)| (s, c)).collect()
+    }
+
+    /// The root reference, for `accel::packet`'s traversal.
+    pub(super) fn root_ref(&self) -> Option<u32> {
+        self.root
+    }
+
+    /// A node's child boxes, child references and valid-lane mask, for
+    /// `accel::packet`'s traversal (`r` a node reference, not a leaf).
+    pub(super) fn node_parts(&self, r: u32) -> (&Boxes8, &[u32; LANES], u32) {
+        let n = &self.nodes[r as usize];
+        (&n.boxes, &n.child, n.valid)
     }
 
     pub fn node_count(&self) -> usize {

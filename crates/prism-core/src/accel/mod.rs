@@ -3,6 +3,7 @@
 //! * `build`: binned SAH binary tree (parallel with rayon).
 //! * `bvh`: the binary tree collapsed into 8-wide nodes, closest-hit and
 //!   any-hit traversals.
+//! * `packet`: closest-hit traversal for packets of up to 16 coherent rays.
 //! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
 //!   a portable fallback with bit-identical results).
 //!
@@ -11,6 +12,8 @@
 
 mod build;
 mod bvh;
+mod packet;
 pub mod simd;
 
 pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
+pub use packet::{Packet, PacketVisitor, PACKET};

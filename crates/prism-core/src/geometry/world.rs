@@ -14,6 +14,9 @@ use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
+#[path = "world_packet.rs"]
+mod packet;
+
 /// What the renderer needs to know about the closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceHit {

@@ -1,0 +1,368 @@
+//! Closest-hit traversal of the 8-wide BVH for packets of up to sixteen
+//! coherent rays (camera rays of a 4×4 pixel tile).
+//!
+//! The packet walks the tree once, with one shared stack: a node's eight
+//! child boxes get one conservative "frustum" test that bounds, by interval
+//! arithmetic over the rays' origins and inverse directions, where any ray
+//! of the packet could enter and leave each box. That is only valid when
+//! every ray's direction has the same signs (the same slab planes come
+//! first) and finite inverses; `Packet::new` refuses other rays, and the
+//! caller traces them one by one. At a leaf, the rays are tested against the
+//! leaf's own box exactly as a single ray is (same arithmetic, each ray's own
+//! bound), and only the rays that pass are shown to the visitor.
+//!
+//! Which leaves a ray is shown is a superset of what the single-ray
+//! traversal shows it; the visitor keeps the closest hit, so the answer is
+//! the single ray's (the world handles order-dependent exact ties).
+
+use super::build::MAX_DEPTH;
+use super::bvh::{leaf_of, Bvh};
+use super::simd::{has_avx2, Boxes8, Kernel, Portable, FAR_SCALE, LANES};
+use glam::Vec3;
+use std::mem::MaybeUninit;
+
+/// Rays in a packet.
+pub const PACKET: usize = 16;
+
+/// Each level of the traversal pushes at most seven children.
+const STACK: usize = (LANES - 1) * MAX_DEPTH + 1;
+
+/// Up to sixteen rays prepared for the packet traversal: per-ray origins and
+/// inverse directions (structure of arrays, for the per-ray leaf-box test)
+/// and their ranges over the packet (for the frustum test).
+pub struct Packet {
+    /// Bit `i` set when lane `i` holds a ray.
+    active: u32,
+    origin: [[f32; PACKET]; 3],
+    inv_dir: [[f32; PACKET]; 3],
+    /// Per axis, the index into `Boxes8::b` of the plane every ray meets
+    /// first (the far one is `near ^ 1`).
+    near: [usize; 3],
+    o_lo: [f32; 3],
+    o_hi: [f32; 3],
+    inv_lo: [f32; 3],
+    inv_hi: [f32; 3],
+}
+
+impl Packet {
+    /// The rays `ray(i)` (origin, direction) of the lanes set in `active`
+    /// (nonzero, below `1 << PACKET`); `None` when their direction signs
+    /// differ on some axis or an inverse direction is not finite.
+    pub fn new(active: u32, ray: impl Fn(usize) -> (Vec3, Vec3)) -> Option<Packet> {
+        if active == 0 || active >> PACKET != 0 {
+            return None;
+        }
+        let first = active.trailing_zeros() as usize;
+        let (o0, d0) = ray(first);
+        let inv0 = d0.recip();
+        let near = [0, 1, 2].map(|a| 2 * a + inv0[a].is_sign_negative() as usize);
+        let mut p = Packet {
+            active,
+            origin: [[0.0; PACKET]; 3],
+            inv_dir: [[0.0; PACKET]; 3],
+            near,
+            o_lo: o0.to_array(),
+            o_hi: o0.to_array(),
+            inv_lo: inv0.to_array(),
+            inv_hi: inv0.to_array(),
+        };
+        for lane in 0..PACKET {
+            // Empty lanes repeat the first ray, so every lane holds numbers
+            // the tests can work with.
+            let (o, d) = if active >> lane & 1 == 1 {
+                ray(lane)
+            } else {
+                (o0, d0)
+            };
+            let inv = d.recip();
+            for a in 0..3 {
+                let same_side = inv[a].is_sign_negative() == (near[a] & 1 == 1);
+                if !same_side || !inv[a].is_finite() || !o[a].is_finite() {
+                    return None;
+                }
+                p.origin[a][lane] = o[a];
+                p.inv_dir[a][lane] = inv[a];
+                p.o_lo[a] = p.o_lo[a].min(o[a]);
+                p.o_hi[a] = p.o_hi[a].max(o[a]);
+                p.inv_lo[a] = p.inv_lo[a].min(inv[a]);
+                p.inv_hi[a] = p.inv_hi[a].max(inv[a]);
+            }
+        }
+        Some(p)
+    }
+
+    pub fn active(&self) -> u32 {
+        self.active
+    }
+
+    /// Bit `i` set when some ray of the packet may meet box `i` on
+    /// `[0, t_max]`; `near[i]` is a lower bound on where any of them enters.
+    /// Conservative: a ray's own slab test (`Kernel::boxes`) computes
+    /// `round(round(b - o) · inv)`, which is monotone in `o` and `inv`, so
+    /// the corners of the packet's ranges bound every ray's distances.
+    #[inline(always)]
+    fn frustum_boxes(&self, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        let mut lo = [0.0f32; LANES];
+        let mut hi = [t_max; LANES];
+        for a in 0..3 {
+            let (il, ih) = (self.inv_lo[a], self.inv_hi[a]);
+            let (ol, oh) = (self.o_lo[a], self.o_hi[a]);
+            let nb = &boxes.b[self.near[a]];
+            let fb = &boxes.b[self.near[a] ^ 1];
+            for i in 0..LANES {
+                let (n0, n1) = (nb[i] - oh, nb[i] - ol);
+                let n = min_of(min_of(n0 * il, n0 * ih), min_of(n1 * il, n1 * ih));
+                let (f0, f1) = (fb[i] - oh, fb[i] - ol);
+                let f = max_of(max_of(f0 * il, f0 * ih), max_of(f1 * il, f1 * ih));
+                lo[i] = max_of(n, lo[i]);
+                hi[i] = min_of(f, hi[i]);
+            }
+        }
+        let mut mask = 0;
+        for i in 0..LANES {
+            near[i] = lo[i];
+            mask |= ((lo[i] <= hi[i] * FAR_SCALE) as u32) << i;
+        }
+        mask
+    }
+
+    /// Bit `r` set when ray `r` meets box `lane` of `boxes` before its own
+    /// `bound[r]`: the single-ray slab test (`Kernel::boxes`), operation for
+    /// operation, with the rays in the lanes.
+    #[inline(always)]
+    fn rays_in_box(&self, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
+        let mut lo = [0.0f32; PACKET];
+        let mut hi = *bound;
+        for a in 0..3 {
+            let nb = boxes.b[self.near[a]][lane];
+            let fb = boxes.b[self.near[a] ^ 1][lane];
+            for r in 0..PACKET {
+                let n = (nb - self.origin[a][r]) * self.inv_dir[a][r];
+                let f = (fb - self.origin[a][r]) * self.inv_dir[a][r];
+                lo[r] = max_of(n, lo[r]);
+                hi[r] = min_of(f, hi[r]);
+            }
+        }
+        let mut mask = 0;
+        for r in 0..PACKET {
+            mask |= ((lo[r] <= hi[r] * FAR_SCALE) as u32) << r;
+        }
+        mask & self.active
+    }
+
+    /// The largest bound of the packet's rays.
+    #[inline(always)]
+    fn widest(&self, bound: &[f32; PACKET]) -> f32 {
+        let mut w = f32::NEG_INFINITY;
+        for (r, &b) in bound.iter().enumerate() {
+            if self.active >> r & 1 == 1 {
+                w = max_of(b, w);
+            }
+        }
+        w
+    }
+}
+
+/// `max` that keeps the accumulator when the candidate is NaN (one SIMD
+/// instruction; the tests' inputs are never NaN, see `Packet::new`).
+#[inline(always)]
+fn max_of(candidate: f32, acc: f32) -> f32 {
+    if candidate > acc {
+        candidate
+    } else {
+        acc
+    }
+}
+
+#[inline(always)]
+fn min_of(candidate: f32, acc: f32) -> f32 {
+    if candidate < acc {
+        candidate
+    } else {
+        acc
+    }
+}
+
+/// What a packet query does with the primitives of a leaf.
+pub trait PacketVisitor {
+    /// Tests `order[start..start + count]` against the rays set in `rays`
+    /// and lowers their `bound`s to their closest hits so far.
+    fn leaf<K: Kernel>(&mut self, start: u32, count: u32, rays: u32, bound: &mut [f32; PACKET]);
+}
+
+/// A child waiting on the stack: its reference, the packet's lower bound on
+/// its entry distance, and where its box is (node, lane).
+#[derive(Clone, Copy)]
+struct Waiting {
+    child: u32,
+    enter: f32,
+    node: u32,
+    lane: u32,
+}
+
+impl Bvh {
+    /// Shows every ray of `packet` every leaf whose box it meets before its
+    /// `bound` (initially each ray's `t_max`, then what the visitor leaves
+    /// there), nearest first as the packet sees it.
+    pub fn closest_packet(
+        &self,
+        packet: &Packet,
+        bound: &mut [f32; PACKET],
+        visitor: &mut impl PacketVisitor,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.closest_packet_avx2(packet, bound, visitor) };
+        }
+        self.closest_packet_with::<Portable>(packet, bound, visitor)
+    }
+
+    #[cfg(test)]
+    pub(crate) fn closest_packet_portable(
+        &self,
+        packet: &Packet,
+        bound: &mut [f32; PACKET],
+        visitor: &mut impl PacketVisitor,
+    ) {
+        self.closest_packet_with::<Portable>(packet, bound, visitor)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn closest_packet_avx2(
+        &self,
+        packet: &Packet,
+        bound: &mut [f32; PACKET],
+        visitor: &mut impl PacketVisitor,
+    ) {
+        self.closest_packet_with::<super::simd::Avx2>(packet, bound, visitor)
+    }
+
+    #[inline(always)]
+    fn closest_packet_with<K: Kernel>(
+        &self,
+        packet: &Packet,
+        bound: &mut [f32; PACKET],
+        visitor: &mut impl PacketVisitor,
+    ) {
+        let Some(mut at) = self.root_ref() else {
+            return;
+        };
+        // Where the box of `at` is; `None` for a root leaf (no box to test).
+        let mut at_box: Option<(u32, u32)> = None;
+        let mut widest = packet.widest(bound);
+        let mut stack = Stack::new();
+        loop {
+            if let Some((start, count)) = leaf_of(at) {
+                let rays = match at_box {
+                    Some((node, lane)) => {
+                        let (boxes, _, _) = self.node_parts(node);
+                        packet.rays_in_box(boxes, lane as usize, bound)
+                    }
+                    None => packet.active,
+                };
+                if rays != 0 {
+                    visitor.leaf::<K>(start, count, rays, bound);
+                    widest = packet.widest(bound);
+                }
+            } else {
+                let (boxes, child, valid) = self.node_parts(at);
+                let mut near = [0.0; LANES];
+                let mut mask = packet.frustum_boxes(boxes, widest, &mut near) & valid;
+                if mask != 0 {
+                    let node = at;
+                    let first = mask.trailing_zeros();
+                    mask &= mask - 1;
+                    // Push the others farthest first, go to the nearest.
+                    let mut nearest = first;
+                    let mut waiting = [(0u32, 0.0f32); LANES];
+                    let mut n = 0;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros();
+                        mask &= mask - 1;
+                        let (keep, wait) = if near[i as usize] < near[nearest as usize] {
+                            (i, nearest)
+                        } else {
+                            (nearest, i)
+                        };
+                        nearest = keep;
+                        waiting[n] = (wait, near[wait as usize]);
+                        n += 1;
+                    }
+                    sort_far_to_near(&mut waiting[..n]);
+                    for &(lane, enter) in &waiting[..n] {
+                        stack.push(Waiting {
+                            child: child[lane as usize],
+                            enter,
+                            node,
+                            lane,
+                        });
+                    }
+                    at = child[nearest as usize];
+                    at_box = Some((node, nearest));
+                    continue;
+                }
+            }
+            loop {
+                let Some(w) = stack.pop() else {
+                    return;
+                };
+                // The same slack as the box tests (see `Bvh::closest`).
+                if w.enter <= widest * FAR_SCALE {
+                    at = w.child;
+                    at_box = Some((w.node, w.lane));
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Insertion sort by entry distance, descending (at most seven entries).
+#[inline(always)]
+fn sort_far_to_near(items: &mut [(u32, f32)]) {
+    for i in 1..items.len() {
+        let h = items[i];
+        let mut j = i;
+        while j > 0 && items[j - 1].1 < h.1 {
+            items[j] = items[j - 1];
+            j -= 1;
+        }
+        items[j] = h;
+    }
+}
+
+/// The shared stack, left uninitialised (zeroing ~11 kB per packet would
+/// cost more than many traversals). It cannot overflow: each of at most
+/// `MAX_DEPTH` levels pushes at most seven entries (a push beyond would be
+/// dropped, never written out of bounds).
+struct Stack {
+    items: [MaybeUninit<Waiting>; STACK],
+    len: usize,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        Stack {
+            items: [const { MaybeUninit::uninit() }; STACK],
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, w: Waiting) {
+        if let Some(slot) = self.items.get_mut(self.len) {
+            slot.write(w);
+            self.len += 1;
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Waiting> {
+        self.len = self.len.checked_sub(1)?;
+        // SAFETY: every slot below the old `len` was written by `push`.
+        Some(unsafe { self.items[self.len].assume_init() })
+    }
+}

@@ -1,0 +1,363 @@
+//! `World::intersect_packet`: closest hits of many rays, sixteen at a time
+//! through the BVH's packet traversal (`crate::accel::Packet`), with answers
+//! bit-identical to `World::intersect` ray by ray.
+//!
+//! A child module of `world`, so it shares the query machinery (`Query`,
+//! `Closest`, `finish`) without widening its visibility.
+//!
+//! Why the answers are the single ray's: each ray is shown (at least) every
+//! leaf the single-ray traversal shows it and tested with the same triangle
+//! kernel and the same `Closest::limit`/`offer`, so it ends with the
+//! closest (distance, object) hit. The one order-dependent case is an exact
+//! distance tie (two triangles of one object sharing an edge the ray goes
+//! through): the ray that meets one is traced again by `intersect`. Rays the
+//! packet cannot take (moved to the world's bounds by `prepare`, mixed
+//! direction signs, zero direction components) are traced one by one, and
+//! the analytic shapes are searched per ray after the triangles, as
+//! `intersect` does.
+
+use super::{Closest, Found, OnShapes, Query, Search, World};
+use crate::accel::simd::{Kernel, TriLanes, LANES};
+use crate::accel::{Bvh, Packet, PacketVisitor, PACKET};
+use crate::geometry::triangle::TriHit;
+use crate::geometry::{Ray, SurfaceHit};
+
+impl World {
+    /// `out[i] = self.intersect(&rays[i], t_max)` for every `i` below both
+    /// lengths. Fastest when consecutive groups of sixteen rays are
+    /// coherent (a 4×4 pixel tile of a pinhole camera).
+    pub fn intersect_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
+            self.intersect_sixteen(rays, t_max, out);
+        }
+    }
+
+    /// At most sixteen rays (and as many answers).
+    fn intersect_sixteen(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        self.intersect_sixteen_by(rays, t_max, out, |bvh, packet, bound, leaves| {
+            bvh.closest_packet(packet, bound, leaves)
+        });
+    }
+
+    /// `intersect_sixteen` through the portable kernels or the run-time
+    /// choice.
+    #[cfg(test)]
+    fn intersect_sixteen_with(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+        portable: bool,
+    ) -> u32 {
+        self.intersect_sixteen_by(rays, t_max, out, |bvh, packet, bound, leaves| {
+            if portable {
+                bvh.closest_packet_portable(packet, bound, leaves)
+            } else {
+                bvh.closest_packet(packet, bound, leaves)
+            }
+        })
+    }
+
+    /// `intersect_sixteen` with `traverse` walking the triangle BVH; returns
+    /// the rays handed back to `intersect` for an exact tie.
+    fn intersect_sixteen_by(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+        traverse: impl Fn(&Bvh, &Packet, &mut [f32; PACKET], &mut OnTrianglePacket),
+    ) -> u32 {
+        let n = rays.len().min(out.len()).min(PACKET);
+        if n == 0 {
+            return 0;
+        }
+        let queries: [Query; PACKET] =
+            std::array::from_fn(|i| self.prepare(&rays[i.min(n - 1)], t_max));
+        // Shifted rays keep the single-ray path (their origins are far apart).
+        let mut single = 0u32;
+        let mut packed = 0u32;
+        for (i, q) in queries.iter().enumerate().take(n) {
+            if q.t_shift == 0.0 {
+                packed |= 1 << i;
+            } else {
+                single |= 1 << i;
+            }
+        }
+        let packet = Packet::new(packed, |i| (queries[i].o, queries[i].d));
+        let Some(packet) = packet else {
+            for i in 0..n {
+                out[i] = self.intersect(&rays[i], t_max);
+            }
+            return 0;
+        };
+        let mut leaves = OnTrianglePacket {
+            world: self,
+            queries: &queries,
+            best: std::array::from_fn(|i| Closest::none(queries[i].t_max)),
+            ties: 0,
+        };
+        let mut bound: [f32; PACKET] = std::array::from_fn(|i| queries[i].t_max);
+        traverse(&self.tri_bvh, &packet, &mut bound, &mut leaves);
+        single |= leaves.ties;
+        for i in 0..n {
+            out[i] = if single >> i & 1 == 1 {
+                self.intersect(&rays[i], t_max)
+            } else {
+                self.finish_with_shapes(&queries[i], leaves.best[i])
+            };
+        }
+        leaves.ties
+    }
+
+    /// The rest of `intersect` after the triangles: the analytic shapes
+    /// from the triangles' best, then the hit record.
+    fn finish_with_shapes(&self, q: &Query, best: Closest) -> Option<SurfaceHit> {
+        if self.shapes.is_empty() {
+            return self.finish(q, &best);
+        }
+        let mut search = Search::new(self, q, 0.0);
+        search.best = best;
+        let shifted = Ray::new(q.o, q.d);
+        let bound = search.best.t;
+        self.shape_bvh
+            .closest(&shifted, bound, &mut OnShapes(&mut search));
+        self.finish(q, &search.best)
+    }
+}
+
+/// Leaves of the triangle BVH shown to a packet: each ray passed in tests
+/// the block with the single-ray kernel call (`World::test_triangles`).
+struct OnTrianglePacket<'a> {
+    world: &'a World,
+    queries: &'a [Query; PACKET],
+    best: [Closest; PACKET],
+    /// Rays that met a hit at exactly their best distance so far.
+    ties: u32,
+}
+
+impl PacketVisitor for OnTrianglePacket<'_> {
+    #[inline(always)]
+    fn leaf<K: Kernel>(&mut self, block: u32, count: u32, rays: u32, bound: &mut [f32; PACKET]) {
+        let tris = self.world.tris.block(block as usize);
+        let first = block as usize * LANES;
+        let in_leaf = (1u32 << count) - 1;
+        let mut rays = rays;
+        while rays != 0 {
+            let r = rays.trailing_zeros() as usize;
+            rays &= rays - 1;
+            let (q, best) = (&self.queries[r], &mut self.best[r]);
+            let mut lanes = TriLanes::default();
+            let limit = best.limit(q.t_max);
+            let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & in_leaf;
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let hit = TriHit {
+                    t: lanes.t[i],
+                    alpha: lanes.alpha[i],
+                    beta: lanes.beta[i],
+                };
+                if hit.t == best.t && !matches!(best.found, Found::Nothing) {
+                    self.ties |= 1 << r;
+                }
+                best.offer(hit.t, Found::Triangle((first + i) as u32, hit), self.world);
+            }
+            bound[r] = best.t;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::world_tests::{icosphere, scene_with, sphere, triangles, Rng};
+    use glam::{DVec3, Vec3};
+
+    /// `intersect_packet` against `intersect` ray by ray, bit for bit;
+    /// returns the number of hits.
+    fn agree(w: &World, rays: &[Ray], t_max: f32) -> usize {
+        let mut out = vec![None; rays.len()];
+        w.intersect_packet(rays, t_max, &mut out);
+        let mut hits = 0;
+        for (r, got) in rays.iter().zip(&out) {
+            let want = w.intersect(r, t_max);
+            assert_eq!(*got, want, "{r:?}");
+            assert_eq!(got.map(|h| h.t.to_bits()), want.map(|h| h.t.to_bits()));
+            hits += got.is_some() as usize;
+        }
+        hits
+    }
+
+    /// Pinhole rays from `eye` toward `look`, in 4×4 pixel tiles (tile by
+    /// tile, row-major inside a tile), `half` the tangent of half the view.
+    fn camera_tiles(eye: Vec3, look: Vec3, size: usize, half: f32) -> Vec<Ray> {
+        let fwd = (look - eye).normalize();
+        let right = fwd.cross(Vec3::Y).normalize();
+        let up = right.cross(fwd);
+        let mut rays = Vec::new();
+        for ty in (0..size).step_by(4) {
+            for tx in (0..size).step_by(4) {
+                for y in ty..(ty + 4).min(size) {
+                    for x in tx..(tx + 4).min(size) {
+                        let px = (2.0 * (x as f32 + 0.5) / size as f32 - 1.0) * half;
+                        let py = (1.0 - 2.0 * (y as f32 + 0.5) / size as f32) * half;
+                        rays.push(Ray::new(eye, (fwd + px * right + py * up).normalize()));
+                    }
+                }
+            }
+        }
+        rays
+    }
+
+    /// A sphere mesh, a cloud of random triangles around it and two
+    /// analytic spheres.
+    fn mesh_world(seed: u64) -> World {
+        let mut rng = Rng::new(seed);
+        let mut s = scene_with(vec![]);
+        let mut verts = icosphere(DVec3::ZERO, 1.0, 3);
+        for _ in 0..300 {
+            let c = rng.vec(-3.0, 3.0);
+            for _ in 0..3 {
+                verts.push((c + rng.vec(-0.3, 0.3)).as_vec3().to_array());
+            }
+        }
+        let mesh = triangles(&mut s, &verts, 0);
+        s.root = crate::scene::Node::group(vec![
+            sphere(DVec3::new(1.5, 0.5, 0.0), 0.4, 1),
+            mesh,
+            sphere(DVec3::new(-1.0, -1.0, 1.0), 0.3, 0),
+        ]);
+        World::build(&s, 0.0).unwrap()
+    }
+
+    #[test]
+    fn camera_packets_match_single_rays_bit_for_bit() {
+        for seed in 1..=3 {
+            let w = mesh_world(seed);
+            let mut rng = Rng::new(seed * 13);
+            for _ in 0..4 {
+                let eye = (rng.unit() * rng.range(2.5, 6.0)).as_vec3();
+                let look = rng.vec(-0.5, 0.5).as_vec3();
+                // 30×30: partial tiles at the right and bottom edges.
+                let rays = camera_tiles(eye, look, 30, 0.6);
+                let hits = agree(&w, &rays, f32::INFINITY);
+                assert!(hits > rays.len() / 4, "{hits} of {}", rays.len());
+                agree(&w, &rays, 3.0);
+            }
+        }
+    }
+
+    #[test]
+    fn packets_with_scattered_origins_and_mixed_signs_match() {
+        let w = mesh_world(7);
+        let mut rng = Rng::new(99);
+        for _ in 0..200 {
+            // Nearby origins, nearby directions: one packet, interval bounds.
+            let o = (rng.unit() * 4.0).as_vec3();
+            let d = (-o + rng.vec(-1.0, 1.0).as_vec3()).normalize();
+            let near: Vec<Ray> = (0..16)
+                .map(|_| {
+                    let jitter = rng.vec(-0.05, 0.05).as_vec3();
+                    Ray::new(o + jitter, (d + 0.5 * jitter).normalize())
+                })
+                .collect();
+            agree(&w, &near, f32::INFINITY);
+            // Directions all over the sphere: signs differ, rays go alone.
+            let wild: Vec<Ray> = (0..16).map(|_| Ray::new(o, rng.unit().as_vec3())).collect();
+            agree(&w, &wild, f32::INFINITY);
+        }
+    }
+
+    #[test]
+    fn partial_packets_misses_and_axis_rays_match() {
+        let w = mesh_world(3);
+        let mut rays = camera_tiles(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 12, 1.2);
+        // Rays away from everything, and along the axes (zero components
+        // make the packet refuse them).
+        rays.extend((0..7).map(|i| Ray::new(Vec3::new(0.0, 0.0, 5.0 + i as f32), Vec3::Z)));
+        rays.extend([Vec3::NEG_X, Vec3::NEG_Y, Vec3::NEG_Z].map(|d| Ray::new(-4.0 * d, d)));
+        for len in [1, 5, 16, 17, rays.len()] {
+            agree(&w, &rays[..len], f32::INFINITY);
+        }
+        // Fewer answers than rays: only the answers are written.
+        let mut out = vec![None; 3];
+        w.intersect_packet(&rays, f32::INFINITY, &mut out);
+        assert_eq!(out[2], w.intersect(&rays[2], f32::INFINITY));
+    }
+
+    /// Rays from one eye through the vertices, edges and diagonals of a grid
+    /// of squares split into triangle pairs, all in dyadic numbers: exact
+    /// distance ties between triangles of one object, which the packet
+    /// hands back to `intersect`; plus an icosphere shot through its vertices.
+    #[test]
+    fn rays_through_vertices_and_edges_match() {
+        let mut s = scene_with(vec![]);
+        let mut verts = Vec::new();
+        for x in -4..4 {
+            for y in -4..4 {
+                let (x, y) = (x as f32, y as f32);
+                let [a, b, c, d] = [[x, y], [x + 1.0, y], [x + 1.0, y + 1.0], [x, y + 1.0]];
+                for t in [[a, b, c], [a, c, d]] {
+                    verts.extend(t.map(|[x, y]| [x, y, 0.0]));
+                }
+            }
+        }
+        verts.extend(icosphere(DVec3::new(0.0, 0.0, -3.0), 1.0, 2));
+        s.root = triangles(&mut s, &verts, 0);
+        let w = World::build(&s, 0.0).unwrap();
+        // Directions are not normalised: they stay exact.
+        let eye = Vec3::new(-5.5, -5.25, 8.0);
+        let mut rays = Vec::new();
+        for x in -16..16 {
+            for y in -16..16 {
+                let target = Vec3::new(x as f32 * 0.25, y as f32 * 0.25, 0.0);
+                rays.push(Ray::new(eye, target - eye));
+            }
+        }
+        for v in verts.iter().skip(8 * 8 * 6) {
+            rays.push(Ray::new(eye, Vec3::from(*v) - eye));
+        }
+        let hits = agree(&w, &rays, f32::INFINITY);
+        assert!(hits > rays.len() * 9 / 10, "{hits} of {}", rays.len());
+        let ties: u32 = rays
+            .chunks(PACKET)
+            .map(|c| {
+                let mut out = [None; PACKET];
+                w.intersect_sixteen_with(c, f32::INFINITY, &mut out, false)
+                    .count_ones()
+            })
+            .sum();
+        assert!(ties > 10, "only {ties} exact ties: the test lost its point");
+    }
+
+    /// Far-away cameras have their rays moved to the world's bounds by
+    /// `prepare`: they take the single-ray path and still agree.
+    #[test]
+    fn rays_from_far_outside_the_world_match() {
+        let w = mesh_world(5);
+        let rays = camera_tiles(Vec3::new(3.0e5, 1.0, 2.0), Vec3::ZERO, 8, 1e-5);
+        let hits = agree(&w, &rays, f32::INFINITY);
+        assert!(hits > 0);
+    }
+
+    #[test]
+    fn portable_and_avx2_packet_traversals_agree() {
+        let w = mesh_world(2);
+        let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
+        let mut hits = 0;
+        for chunk in rays.chunks(PACKET) {
+            let run = |portable: bool| {
+                let mut out = [None; PACKET];
+                let ties = w.intersect_sixteen_with(chunk, f32::INFINITY, &mut out, portable);
+                (out, ties)
+            };
+            let (got, ties) = run(true);
+            assert_eq!((got, ties), run(false));
+            for (r, h) in chunk.iter().zip(&got) {
+                assert_eq!(*h, w.intersect_portable(r, f32::INFINITY));
+                hits += h.is_some() as usize;
+            }
+        }
+        assert!(hits > 200, "{hits}");
+    }
+}
