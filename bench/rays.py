@@ -6,7 +6,9 @@ rays each) on the peer meshes (../shared/peers/gen_meshes.py writes them to
 /tmp/peer-meshes), alternating one Embree process and one prism process per
 round so the machine's noise hits both alike, and prints the median of the
 paired ratios prism/Embree (Mrays/s, build time) and checks that hit counts
-and hit-distance sums agree.
+and hit-distance sums agree. Coherent camera rays: prism's 16-ray packets
+over 4x4 pixel tiles (`primary_packets`, `World::intersect_packet`) against
+Embree's `rtcIntersect16` with the coherent context on the same tiles.
 
 usage: bench/rays.py [--meshes ico80k ico1m soup100k] [--threads 1 2]
                      [--rounds 5] [--width 1920 --height 1080]
@@ -21,7 +23,8 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-PEERS = os.path.join(ROOT, "..", "shared", "peers")
+# PRISM_PEERS: where shared/peers is when the checkout is not beside it (a worktree).
+PEERS = os.environ.get("PRISM_PEERS", os.path.join(ROOT, "..", "shared", "peers"))
 sys.path.insert(0, PEERS)
 import common  # noqa: E402  (the peers' scene table: mesh, camera)
 
@@ -67,7 +70,8 @@ def run_prism(sc, w, h, t):
                          capture_output=True, text=True, check=True).stdout
     rows = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
     by = {r["rays"]: r for r in rows}
-    return {"build": by["primary"]["build_s"], "primary": by["primary"], "incoherent": by["incoherent"]}
+    return {"build": by["primary"]["build_s"], "primary": by["primary"], "incoherent": by["incoherent"],
+            "packets": by["primary_packets"]}
 
 
 def main():
@@ -79,7 +83,7 @@ def main():
     ap.add_argument("--height", type=int, default=1080)
     a = ap.parse_args()
     build()
-    print(f"| mesh | threads | rays | prism Mrays/s | Embree rtcIntersect1 Mrays/s | ratio (median of pairs) | hits prism / Embree | tsum prism / Embree |")
+    print(f"| mesh | threads | rays | prism Mrays/s | Embree Mrays/s (rtcIntersect1; 16c for packets) | ratio (median of pairs) | hits prism / Embree | tsum prism / Embree |")
     print("|---|---|---|---|---|---|---|---|")
     builds = []
     for m in a.meshes:
@@ -95,9 +99,17 @@ def main():
                 e, p = pairs[-1]
                 print(f"| {m} | {t} | {kind} | {pm:.2f} | {em:.2f} | {ratio:.2f} | "
                       f"{p[kind]['hits']} / {e[kind]['hits']} | {p[kind]['tsum']:.1f} / {e[kind]['tsum']:.1f} |")
-            pk = statistics.median(p["primary"]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
-            pkm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
-            print(f"| {m} | {t} | primary vs rtcIntersect16 coherent packets ({pkm:.2f}) | | | {pk:.2f} | | |")
+            # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
+            # (World::intersect_packet) against Embree's rtcIntersect16 with the
+            # coherent context on the same tiles, and against prism's single rays.
+            pk = statistics.median(p["packets"]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
+            pkm = statistics.median(p["packets"]["mrays"] for _, p in pairs)
+            ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
+            gain = statistics.median(p["packets"]["mrays"] / p["primary"]["mrays"] for _, p in pairs)
+            e, p = pairs[-1]
+            print(f"| {m} | {t} | primary packets vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
+                  f"{p['packets']['hits']} / {e['packets']['hits']} | {p['packets']['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
+            print(f"| {m} | {t} | prism packets / prism single rays | | | {gain:.2f} | | |")
             builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
                            statistics.median(e["build"] for e, _ in pairs),
                            statistics.median(p["build"] / e["build"] for e, p in pairs)))

@@ -13,6 +13,7 @@ use glam::Vec3;
 use prism_bench::{
     incoherent_rays, parse_args, per_ray, primary_rays, run_sets, tile_order, RaySet,
 };
+use prism_core::accel::PACKET;
 use prism_core::geometry::{Ray, SurfaceHit, World};
 use prism_core::reader::{load, LoadOptions};
 
@@ -48,11 +49,16 @@ fn main() {
         per_ray(w, rays, |w, r| w.intersect(r, f32::INFINITY).map(|h| h.t))
     };
     let packets = |w: &World, rays: &[Ray]| {
-        let mut out: Vec<Option<SurfaceHit>> = vec![None; rays.len()];
-        w.intersect_packet(rays, f32::INFINITY, &mut out);
-        out.iter()
-            .flatten()
-            .fold((0, 0.0), |(n, s), h| (n + 1, s + h.t as f64))
+        let mut out: [Option<SurfaceHit>; PACKET] = [None; PACKET];
+        let mut sum = (0, 0.0);
+        for packet in rays.chunks(PACKET) {
+            let out = &mut out[..packet.len()];
+            w.intersect_packet(packet, f32::INFINITY, out);
+            for h in out.iter().flatten() {
+                sum = (sum.0 + 1, sum.1 + h.t as f64);
+            }
+        }
+        sum
     };
     let sets = [
         RaySet {

@@ -52,43 +52,49 @@ impl Packet {
         if active == 0 || active >> PACKET != 0 {
             return None;
         }
-        let first = active.trailing_zeros() as usize;
-        let (o0, d0) = ray(first);
-        let inv0 = d0.recip();
-        let near = [0, 1, 2].map(|a| 2 * a + inv0[a].is_sign_negative() as usize);
-        let mut p = Packet {
-            active,
-            origin: [[0.0; PACKET]; 3],
-            inv_dir: [[0.0; PACKET]; 3],
-            near,
-            o_lo: o0.to_array(),
-            o_hi: o0.to_array(),
-            inv_lo: inv0.to_array(),
-            inv_hi: inv0.to_array(),
-        };
+        let (o0, d0) = ray(active.trailing_zeros() as usize);
+        let mut origin = [[0.0; PACKET]; 3];
+        let mut dir = [[0.0; PACKET]; 3];
         for lane in 0..PACKET {
             // Empty lanes repeat the first ray, so every lane holds numbers
-            // the tests can work with.
+            // the tests can work with (and the ranges below cover them).
             let (o, d) = if active >> lane & 1 == 1 {
                 ray(lane)
             } else {
                 (o0, d0)
             };
-            let inv = d.recip();
             for a in 0..3 {
-                let same_side = inv[a].is_sign_negative() == (near[a] & 1 == 1);
-                if !same_side || !inv[a].is_finite() || !o[a].is_finite() {
-                    return None;
-                }
-                p.origin[a][lane] = o[a];
-                p.inv_dir[a][lane] = inv[a];
-                p.o_lo[a] = p.o_lo[a].min(o[a]);
-                p.o_hi[a] = p.o_hi[a].max(o[a]);
-                p.inv_lo[a] = p.inv_lo[a].min(inv[a]);
-                p.inv_hi[a] = p.inv_hi[a].max(inv[a]);
+                origin[a][lane] = o[a];
+                dir[a][lane] = d[a];
             }
         }
-        Some(p)
+        // `Vec3::recip`'s division, a whole axis at a time (vectorised).
+        let inv_dir = dir.map(|axis| axis.map(|d| 1.0 / d));
+        let mut near = [0; 3];
+        let (mut o_lo, mut o_hi) = ([0.0; 3], [0.0; 3]);
+        let (mut inv_lo, mut inv_hi) = ([0.0; 3], [0.0; 3]);
+        for a in 0..3 {
+            let signs = inv_dir[a]
+                .iter()
+                .fold(0u32, |m, v| m | 1 << (v.to_bits() >> 31));
+            let finite = inv_dir[a].iter().chain(&origin[a]).all(|v| v.is_finite());
+            if signs == 3 || !finite {
+                return None;
+            }
+            near[a] = 2 * a + (signs == 2) as usize;
+            (o_lo[a], o_hi[a]) = range(&origin[a]);
+            (inv_lo[a], inv_hi[a]) = range(&inv_dir[a]);
+        }
+        Some(Packet {
+            active,
+            origin,
+            inv_dir,
+            near,
+            o_lo,
+            o_hi,
+            inv_lo,
+            inv_hi,
+        })
     }
 
     pub fn active(&self) -> u32 {
@@ -102,6 +108,22 @@ impl Packet {
     /// the corners of the packet's ranges bound every ray's distances.
     #[inline(always)]
     fn frustum_boxes(&self, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        if self.o_lo == self.o_hi {
+            self.frustum_boxes_from::<true>(boxes, t_max, near)
+        } else {
+            self.frustum_boxes_from::<false>(boxes, t_max, near)
+        }
+    }
+
+    /// `frustum_boxes`; `SHARED` when every ray starts at the same point
+    /// (a pinhole camera): `b - o` is then one number, two products do.
+    #[inline(always)]
+    fn frustum_boxes_from<const SHARED: bool>(
+        &self,
+        boxes: &Boxes8,
+        t_max: f32,
+        near: &mut [f32; LANES],
+    ) -> u32 {
         let mut lo = [0.0f32; LANES];
         let mut hi = [t_max; LANES];
         for a in 0..3 {
@@ -110,10 +132,17 @@ impl Packet {
             let nb = &boxes.b[self.near[a]];
             let fb = &boxes.b[self.near[a] ^ 1];
             for i in 0..LANES {
-                let (n0, n1) = (nb[i] - oh, nb[i] - ol);
-                let n = min_of(min_of(n0 * il, n0 * ih), min_of(n1 * il, n1 * ih));
-                let (f0, f1) = (fb[i] - oh, fb[i] - ol);
-                let f = max_of(max_of(f0 * il, f0 * ih), max_of(f1 * il, f1 * ih));
+                let (n, f) = if SHARED {
+                    let (n0, f0) = (nb[i] - oh, fb[i] - oh);
+                    (min_of(n0 * il, n0 * ih), max_of(f0 * il, f0 * ih))
+                } else {
+                    let (n0, n1) = (nb[i] - oh, nb[i] - ol);
+                    let (f0, f1) = (fb[i] - oh, fb[i] - ol);
+                    (
+                        min_of(min_of(n0 * il, n0 * ih), min_of(n1 * il, n1 * ih)),
+                        max_of(max_of(f0 * il, f0 * ih), max_of(f1 * il, f1 * ih)),
+                    )
+                };
                 lo[i] = max_of(n, lo[i]);
                 hi[i] = min_of(f, hi[i]);
             }
@@ -153,14 +182,22 @@ impl Packet {
     /// The largest bound of the packet's rays.
     #[inline(always)]
     fn widest(&self, bound: &[f32; PACKET]) -> f32 {
-        let mut w = f32::NEG_INFINITY;
-        for (r, &b) in bound.iter().enumerate() {
+        let mut w = [f32::NEG_INFINITY; PACKET];
+        for r in 0..PACKET {
             if self.active >> r & 1 == 1 {
-                w = max_of(b, w);
+                w[r] = bound[r];
             }
         }
-        w
+        w.iter().fold(f32::NEG_INFINITY, |m, &b| max_of(b, m))
     }
+}
+
+/// Smallest and largest of sixteen finite numbers.
+#[inline(always)]
+fn range(v: &[f32; PACKET]) -> (f32, f32) {
+    let lo = v.iter().fold(v[0], |m, &x| min_of(x, m));
+    let hi = v.iter().fold(v[0], |m, &x| max_of(x, m));
+    (lo, hi)
 }
 
 /// `max` that keeps the accumulator when the candidate is NaN (one SIMD

@@ -243,6 +243,7 @@ impl World {
     /// Rays from far outside the world (a camera 2.7e5 units away) start
     /// at the world's bounds instead, a little before them: the f32 and
     /// f64 arithmetic then works with numbers of the scene's own size.
+    #[inline]
     fn prepare(&self, ray: &Ray, t_max: f32) -> Query {
         let mut q = Query {
             o: ray.origin,
@@ -326,6 +327,7 @@ impl World {
         }
     }
 
+    #[inline]
     fn finish(&self, q: &Query, best: &Closest) -> Option<SurfaceHit> {
         let solid_hit = |w: WorldSurface, material: u32, object: u32, closed: bool| SurfaceHit {
             t: best.t,

@@ -71,24 +71,34 @@ impl World {
         if n == 0 {
             return 0;
         }
-        let queries: [Query; PACKET] =
-            std::array::from_fn(|i| self.prepare(&rays[i.min(n - 1)], t_max));
-        // Shifted rays keep the single-ray path (their origins are far apart).
-        let mut single = 0u32;
-        let mut packed = 0u32;
-        for (i, q) in queries.iter().enumerate().take(n) {
-            if q.t_shift == 0.0 {
-                packed |= 1 << i;
-            } else {
-                single |= 1 << i;
-            }
-        }
-        let packet = Packet::new(packed, |i| (queries[i].o, queries[i].d));
-        let Some(packet) = packet else {
+        let Some(mut packet) = Packet::new((1 << n) - 1, |i| (rays[i].origin, rays[i].dir)) else {
             for i in 0..n {
                 out[i] = self.intersect(&rays[i], t_max);
             }
             return 0;
+        };
+        let ray = |i: usize| &rays[i.min(n - 1)];
+        let mut single = 0u32;
+        let queries: [Query; PACKET] = if self.none_moved(&rays[..n]) {
+            std::array::from_fn(|i| unmoved(ray(i), t_max))
+        } else {
+            // Moved rays keep the single-ray path (their origins are far
+            // apart); the packet goes on without them.
+            let queries = std::array::from_fn(|i| self.prepare(ray(i), t_max));
+            for (i, q) in queries.iter().enumerate().take(n) {
+                single |= ((q.t_shift != 0.0) as u32) << i;
+            }
+            let kept = ((1 << n) - 1) & !single;
+            match Packet::new(kept, |i| (rays[i].origin, rays[i].dir)) {
+                Some(p) => packet = p,
+                None => {
+                    for i in 0..n {
+                        out[i] = self.intersect(&rays[i], t_max);
+                    }
+                    return 0;
+                }
+            }
+            queries
         };
         let mut leaves = OnTrianglePacket {
             world: self,
@@ -109,6 +119,36 @@ impl World {
         leaves.ties
     }
 
+    /// Whether `prepare` leaves every ray of `rays` where it is (no ray
+    /// starts far outside the world), decided once for the packet: the
+    /// rays' direction signs agree (`Packet::new` checked), so each ray's
+    /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
+    /// `prepare`'s own operations (rounding is monotone), at most the
+    /// largest over the corners of the packet's origin and direction ranges.
+    fn none_moved(&self, rays: &[Ray]) -> bool {
+        if self.bounds.is_empty() {
+            return true;
+        }
+        let lo = self.bounds.min.as_dvec3();
+        let hi = self.bounds.max.as_dvec3();
+        let diag = (hi - lo).length();
+        let mut enter = f64::NEG_INFINITY;
+        for a in 0..3 {
+            let (o_lo, o_hi) = extent(rays, |r| r.origin[a]);
+            let (d_lo, d_hi) = extent(rays, |r| r.dir[a]);
+            let plane = if d_lo > 0.0 { lo[a] } else { hi[a] };
+            for x in [plane - o_lo, plane - o_hi] {
+                for inv in [1.0 / d_lo, 1.0 / d_hi] {
+                    enter = enter.max(x * inv);
+                }
+            }
+        }
+        let start = enter - 0.01 * diag;
+        // `prepare` moves a ray only when its start exceeds `diag` (a NaN
+        // here answers "maybe": the rays then go through `prepare`).
+        start <= diag
+    }
+
     /// The rest of `intersect` after the triangles: the analytic shapes
     /// from the triangles' best, then the hit record.
     fn finish_with_shapes(&self, q: &Query, best: Closest) -> Option<SurfaceHit> {
@@ -123,6 +163,25 @@ impl World {
             .closest(&shifted, bound, &mut OnShapes(&mut search));
         self.finish(q, &search.best)
     }
+}
+
+/// What `World::prepare` returns for a ray it does not move.
+fn unmoved(ray: &Ray, t_max: f32) -> Query {
+    Query {
+        o: ray.origin,
+        d: ray.dir,
+        o64: ray.origin.as_dvec3(),
+        d64: ray.dir.as_dvec3(),
+        t_shift: 0.0,
+        t_max,
+    }
+}
+
+/// Smallest and largest of `f` over `rays`, widened to f64.
+fn extent(rays: &[Ray], f: impl Fn(&Ray) -> f32) -> (f64, f64) {
+    let lo = rays.iter().map(&f).fold(f32::INFINITY, f32::min);
+    let hi = rays.iter().map(&f).fold(f32::NEG_INFINITY, f32::max);
+    (lo as f64, hi as f64)
 }
 
 /// Leaves of the triangle BVH shown to a packet: each ray passed in tests
@@ -338,6 +397,36 @@ mod tests {
         let rays = camera_tiles(Vec3::new(3.0e5, 1.0, 2.0), Vec3::ZERO, 8, 1e-5);
         let hits = agree(&w, &rays, f32::INFINITY);
         assert!(hits > 0);
+    }
+
+    /// The packet-wide shortcut never says "nobody moves" when `prepare`
+    /// would move a ray, over eyes from inside the world to far out.
+    #[test]
+    fn the_packet_shortcut_is_never_wrong_about_moved_rays() {
+        let w = mesh_world(4);
+        let mut rng = Rng::new(5);
+        let (mut kept, mut moved) = (0, 0);
+        for _ in 0..300 {
+            let eye = (rng.unit() * rng.range(0.0, 30.0)).as_vec3();
+            let rays = camera_tiles(
+                eye,
+                rng.vec(-3.0, 3.0).as_vec3(),
+                4,
+                rng.range(0.001, 0.2) as f32,
+            );
+            if Packet::new(0xFFFF, |i| (rays[i].origin, rays[i].dir)).is_none() {
+                continue;
+            }
+            let any_moved = rays
+                .iter()
+                .any(|r| w.prepare(r, f32::INFINITY).t_shift != 0.0);
+            if w.none_moved(&rays) {
+                assert!(!any_moved, "{eye:?}");
+                kept += 1;
+            }
+            moved += any_moved as usize;
+        }
+        assert!(kept > 20 && moved > 20, "{kept} {moved}");
     }
 
     #[test]
