@@ -403,3 +403,117 @@ impl Stack {
         Some(unsafe { self.items[self.len].assume_init() })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::simd::RayBoxes;
+
+    /// xorshift: deterministic test numbers in `[lo, hi)`.
+    struct Rng(u64);
+
+    impl Rng {
+        fn f(&mut self, lo: f32, hi: f32) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            lo + (hi - lo) * ((self.0 >> 40) as f32 / (1u64 << 24) as f32)
+        }
+
+        fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
+            Vec3::new(self.f(lo, hi), self.f(lo, hi), self.f(lo, hi))
+        }
+    }
+
+    #[test]
+    fn packets_refuse_mixed_signs_zero_components_and_empty_masks() {
+        let d = Vec3::new(0.3, -0.2, -1.0);
+        assert!(Packet::new(0xFFFF, |_| (Vec3::ZERO, d)).is_some());
+        assert!(Packet::new(0, |_| (Vec3::ZERO, d)).is_none());
+        assert!(Packet::new(1 << PACKET, |_| (Vec3::ZERO, d)).is_none());
+        let mixed = |i: usize| {
+            (
+                Vec3::ZERO,
+                if i == 7 {
+                    d * Vec3::new(-1.0, 1.0, 1.0)
+                } else {
+                    d
+                },
+            )
+        };
+        assert!(Packet::new(0xFFFF, mixed).is_none());
+        // Lane 7 is not in the packet: its sign does not matter.
+        assert!(Packet::new(0xFF7F, mixed).is_some());
+        let zero = |i: usize| {
+            (
+                Vec3::ZERO,
+                if i == 3 {
+                    Vec3::new(0.0, -0.2, -1.0)
+                } else {
+                    d
+                },
+            )
+        };
+        assert!(Packet::new(0xFFFF, zero).is_none());
+        let p = Packet::new(0b101, |_| (Vec3::ZERO, d)).unwrap();
+        assert_eq!(p.active(), 0b101);
+        assert_eq!(p.near, [0, 3, 5]);
+    }
+
+    /// Every ray's own slab test (the single-ray kernel) passing a box
+    /// implies the packet's frustum test passes it, entering no later;
+    /// and `rays_in_box` is exactly the single-ray test, ray by ray.
+    #[test]
+    fn the_frustum_test_bounds_every_rays_own_box_test() {
+        let mut rng = Rng(0x2545F4914F6CDD1D);
+        let (mut passed, mut culled) = (0, 0);
+        for round in 0..3000 {
+            let shared = round % 2 == 0;
+            let o = rng.vec(-4.0, 4.0);
+            let d = rng.vec(-1.0, 1.0);
+            let spread = rng.f(0.0, 0.3);
+            let rays: Vec<(Vec3, Vec3)> = (0..PACKET)
+                .map(|_| {
+                    let jo = if shared {
+                        Vec3::ZERO
+                    } else {
+                        rng.vec(-spread, spread)
+                    };
+                    (o + jo, d + rng.vec(-spread, spread))
+                })
+                .collect();
+            let Some(p) = Packet::new(0xFFFF, |i| rays[i]) else {
+                continue;
+            };
+            let mut boxes = Boxes8 {
+                b: [[0.0; LANES]; 6],
+            };
+            for lane in 0..LANES {
+                let (a, b) = (rng.vec(-3.0, 3.0), rng.vec(-3.0, 3.0));
+                for axis in 0..3 {
+                    boxes.b[2 * axis][lane] = a[axis].min(b[axis]);
+                    boxes.b[2 * axis + 1][lane] = a[axis].max(b[axis]);
+                }
+            }
+            let bound: [f32; PACKET] = std::array::from_fn(|_| rng.f(0.5, 12.0));
+            let widest = p.widest(&bound);
+            let mut frustum_near = [0.0; LANES];
+            let frustum = p.frustum_boxes(&boxes, widest, &mut frustum_near);
+            for (r, &(o, d)) in rays.iter().enumerate() {
+                let mut near = [0.0; LANES];
+                let own = Portable::boxes(&boxes, &RayBoxes::new(o, d), bound[r], &mut near);
+                assert_eq!(own & !frustum, 0, "round {round} ray {r}");
+                for lane in (0..LANES).filter(|l| own >> l & 1 == 1) {
+                    assert!(frustum_near[lane] <= near[lane]);
+                    assert_eq!(p.rays_in_box(&boxes, lane, &bound) >> r & 1, 1);
+                }
+                for lane in (0..LANES).filter(|l| own >> l & 1 == 0) {
+                    assert_eq!(p.rays_in_box(&boxes, lane, &bound) >> r & 1, 0);
+                }
+                passed += own.count_ones();
+                culled += (!own & 0xFF).count_ones();
+            }
+        }
+        assert!(passed > 10_000 && culled > 10_000, "{passed} {culled}");
+    }
+}
