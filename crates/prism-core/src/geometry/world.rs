@@ -14,6 +14,9 @@ use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
+#[path = "world_packet.rs"]
+mod packet;
+
 /// What the renderer needs to know about the closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceHit {
@@ -279,6 +282,7 @@ impl World {
     /// Rays from far outside the world (a camera 2.7e5 units away) start
     /// at the world's bounds instead, a little before them: the f32 and
     /// f64 arithmetic then works with numbers of the scene's own size.
+    #[inline]
     fn prepare(&self, ray: &Ray, t_max: f32) -> Query {
         if self.starts_near(ray) {
             return Query::unshifted(ray, t_max);
@@ -386,6 +390,7 @@ impl World {
         }
     }
 
+    #[inline]
     fn finish(&self, q: &Query, best: &Closest) -> Option<SurfaceHit> {
         let solid_hit = |w: WorldSurface, material: u32, object: u32, closed: bool| SurfaceHit {
             t: best.t,
