@@ -57,8 +57,22 @@ impl<'a> Whitted<'a> {
     /// recursion left; `weight` is the product of the `Ks`/`Kt` factors that
     /// led here (1 for a camera ray). The caller counts the ray itself.
     pub fn trace(&self, ray: &Ray, depth: u32, weight: Color, st: &mut PixelState) -> Color {
-        match self.world.intersect(ray, f32::INFINITY) {
-            Some(hit) => self.shade(ray, &hit, depth, weight, st),
+        let hit = self.world.intersect(ray, f32::INFINITY);
+        self.trace_from(ray, hit.as_ref(), depth, weight, st)
+    }
+
+    /// `trace` with the ray's closest hit already found (camera rays are
+    /// intersected as packets).
+    pub fn trace_from(
+        &self,
+        ray: &Ray,
+        hit: Option<&SurfaceHit>,
+        depth: u32,
+        weight: Color,
+        st: &mut PixelState,
+    ) -> Color {
+        match hit {
+            Some(hit) => self.shade(ray, hit, depth, weight, st),
             None => self.background,
         }
     }

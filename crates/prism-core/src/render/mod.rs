@@ -42,6 +42,11 @@ use sampler::{stratified, Rng};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
+/// Side of the square pixel blocks whose camera rays are intersected as one
+/// packet (`World::intersect_packet` takes sixteen rays).
+const BLOCK: u32 = 4;
+const _: () = assert!((BLOCK * BLOCK) as usize == crate::accel::PACKET);
+
 /// Side of the square tiles rendered as independent jobs.
 const TILE: u32 = 16;
 /// Stack of each worker thread: the recursion is one frame per level.
@@ -159,16 +164,26 @@ struct TileOutput {
 impl TileJob<'_> {
     fn render(&self, tile: Tile) -> TileOutput {
         let n = tile.pixels() as usize;
+        let tw = tile.x1 - tile.x0;
         let mut out = TileOutput {
-            pixels: Vec::with_capacity(n),
+            pixels: vec![Color::ZERO; n],
             aov: Vec::with_capacity(if self.options.aov.is_some() { n } else { 0 }),
             stats: RayStats::default(),
         };
-        for y in tile.y0..tile.y1 {
-            for x in tile.x0..tile.x1 {
-                let c = self.pixel(x, y, &mut out.stats);
-                out.pixels.push(c);
-                if let Some(kind) = self.options.aov {
+        for by in (tile.y0..tile.y1).step_by(BLOCK as usize) {
+            for bx in (tile.x0..tile.x1).step_by(BLOCK as usize) {
+                let block: Vec<(u32, u32)> = (by..(by + BLOCK).min(tile.y1))
+                    .flat_map(|y| (bx..(bx + BLOCK).min(tile.x1)).map(move |x| (x, y)))
+                    .collect();
+                let colors = self.block(&block, &mut out.stats);
+                for (&(x, y), c) in block.iter().zip(colors) {
+                    out.pixels[((y - tile.y0) * tw + (x - tile.x0)) as usize] = c;
+                }
+            }
+        }
+        if let Some(kind) = self.options.aov {
+            for y in tile.y0..tile.y1 {
+                for x in tile.x0..tile.x1 {
                     out.aov.push(self.aov_pixel(kind, x, y, &mut out.stats));
                 }
             }
@@ -176,24 +191,38 @@ impl TileJob<'_> {
         out
     }
 
-    /// The average of the pixel's `samples` stratified samples.
-    fn pixel(&self, x: u32, y: u32, stats: &mut RayStats) -> Color {
+    /// The average of each pixel's `samples` stratified samples, for the
+    /// (at most `BLOCK`²) pixels of a block. Sample `k` of all of them is
+    /// intersected as one packet; each pixel keeps its own generator, used
+    /// in the same order as when pixels were traced one by one, so the
+    /// image does not depend on the grouping.
+    fn block(&self, pixels: &[(u32, u32)], stats: &mut RayStats) -> Vec<Color> {
         let samples = self.options.samples;
-        let mut rng = Rng::for_pixel(x, y);
-        let mut sum = Color::ZERO;
+        let mut rngs: Vec<Rng> = pixels.iter().map(|&(x, y)| Rng::for_pixel(x, y)).collect();
+        let mut sums = vec![Color::ZERO; pixels.len()];
+        let mut rays = Vec::with_capacity(pixels.len());
+        let mut hits = vec![None; pixels.len()];
         for k in 0..samples {
-            let offset = stratified(k, samples, &mut rng);
-            let ray = self.rays.ray(x, y, offset);
-            stats.camera += 1;
-            let mut st = PixelState {
-                rng: &mut rng,
-                stats,
-            };
-            sum += self
-                .tracer
-                .trace(&ray, self.options.depth, Color::ONE, &mut st);
+            rays.clear();
+            for (&(x, y), rng) in pixels.iter().zip(&mut rngs) {
+                rays.push(self.rays.ray(x, y, stratified(k, samples, rng)));
+            }
+            stats.camera += pixels.len() as u64;
+            self.world.intersect_packet(&rays, f32::INFINITY, &mut hits);
+            for ((ray, hit), (rng, sum)) in
+                rays.iter().zip(&hits).zip(rngs.iter_mut().zip(&mut sums))
+            {
+                let mut st = PixelState { rng, stats };
+                *sum += self.tracer.trace_from(
+                    ray,
+                    hit.as_ref(),
+                    self.options.depth,
+                    Color::ONE,
+                    &mut st,
+                );
+            }
         }
-        sum / samples as f32
+        sums.into_iter().map(|s| s / samples as f32).collect()
     }
 
     /// The AOV value of the pixel's centre ray.

@@ -529,3 +529,45 @@ fn releasing_the_geometry_after_the_build_changes_no_pixel() {
     assert_eq!(before.image, after.image);
     assert_eq!(before.stats, after.stats);
 }
+
+#[test]
+fn packets_of_camera_rays_give_the_pixels_of_single_rays() {
+    // 37×23 cuts both the 16×16 tiles and the 4×4 packet blocks short;
+    // four jittered samples and a sphere light make every pixel draw from
+    // its generator between its camera rays, so the order of draws matters.
+    let mut s = default_scene::default_scene();
+    s.lights.push(Light::single(
+        LightKind::Sphere {
+            position: DVec3::new(2.0, 4.0, 3.0),
+            radius: 0.7,
+            attenuation: Attenuation::NONE,
+        },
+        Color::splat(0.5),
+    ));
+    let world = World::build(&s, 0.0).unwrap();
+    let o = RenderOptions {
+        samples: 4,
+        light_samples: 3,
+        ..options(37, 23)
+    };
+    let out = render(&s, &world, &o, &|_, _| {}).unwrap();
+    let rays = CameraRays::new(s.camera.as_ref().unwrap(), 37, 23).unwrap();
+    let tracer = Whitted::new(&s, &world, &o);
+    let mut stats = RayStats::default();
+    for y in 0..23 {
+        for x in 0..37 {
+            let mut rng = sampler::Rng::for_pixel(x, y);
+            let mut sum = Color::ZERO;
+            for k in 0..o.samples {
+                let ray = rays.ray(x, y, sampler::stratified(k, o.samples, &mut rng));
+                let mut st = integrator::PixelState {
+                    rng: &mut rng,
+                    stats: &mut stats,
+                };
+                sum += tracer.trace(&ray, o.depth, Color::ONE, &mut st);
+            }
+            assert_eq!(out.image.get(x, y), sum / o.samples as f32, "pixel {x},{y}");
+        }
+    }
+    assert_eq!(out.stats.shadow, stats.shadow);
+}
