@@ -17,7 +17,7 @@
 
 use super::build::MAX_DEPTH;
 use super::bvh::{leaf_of, Bvh};
-use super::simd::{has_avx2, Boxes8, Kernel, Portable, FAR_SCALE, LANES};
+use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
 use std::mem::MaybeUninit;
 
@@ -33,7 +33,8 @@ const STACK: usize = (LANES - 1) * MAX_DEPTH + 1;
 pub struct Packet {
     /// Bit `i` set when lane `i` holds a ray.
     active: u32,
-    origin: [[f32; PACKET]; 3],
+    /// Origins and directions, in lanes (also the leaf test's input).
+    rays: Rays16,
     inv_dir: [[f32; PACKET]; 3],
     /// Per axis, the index into `Boxes8::b` of the plane every ray meets
     /// first (the far one is `near ^ 1`).
@@ -53,8 +54,7 @@ impl Packet {
             return None;
         }
         let (o0, d0) = ray(active.trailing_zeros() as usize);
-        let mut origin = [[0.0; PACKET]; 3];
-        let mut dir = [[0.0; PACKET]; 3];
+        let mut rays = Rays16::default();
         for lane in 0..PACKET {
             // Empty lanes repeat the first ray, so every lane holds numbers
             // the tests can work with (and the ranges below cover them).
@@ -64,12 +64,12 @@ impl Packet {
                 (o0, d0)
             };
             for a in 0..3 {
-                origin[a][lane] = o[a];
-                dir[a][lane] = d[a];
+                rays.o[a][lane] = o[a];
+                rays.d[a][lane] = d[a];
             }
         }
         // `Vec3::recip`'s division, a whole axis at a time (vectorised).
-        let inv_dir = dir.map(|axis| axis.map(|d| 1.0 / d));
+        let inv_dir = rays.d.map(|axis| axis.map(|d| 1.0 / d));
         let mut near = [0; 3];
         let (mut o_lo, mut o_hi) = ([0.0; 3], [0.0; 3]);
         let (mut inv_lo, mut inv_hi) = ([0.0; 3], [0.0; 3]);
@@ -77,17 +77,17 @@ impl Packet {
             let signs = inv_dir[a]
                 .iter()
                 .fold(0u32, |m, v| m | 1 << (v.to_bits() >> 31));
-            let finite = inv_dir[a].iter().chain(&origin[a]).all(|v| v.is_finite());
+            let finite = inv_dir[a].iter().chain(&rays.o[a]).all(|v| v.is_finite());
             if signs == 3 || !finite {
                 return None;
             }
             near[a] = 2 * a + (signs == 2) as usize;
-            (o_lo[a], o_hi[a]) = range(&origin[a]);
+            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
             (inv_lo[a], inv_hi[a]) = range(&inv_dir[a]);
         }
         Some(Packet {
             active,
-            origin,
+            rays,
             inv_dir,
             near,
             o_lo,
@@ -99,6 +99,23 @@ impl Packet {
 
     pub fn active(&self) -> u32 {
         self.active
+    }
+
+    /// The rays' origins and directions in lanes (an empty lane repeats
+    /// the first ray).
+    pub fn rays(&self) -> &Rays16 {
+        &self.rays
+    }
+
+    /// Smallest and largest origin coordinate on `axis` over the rays.
+    pub fn origin_range(&self, axis: usize) -> (f32, f32) {
+        (self.o_lo[axis], self.o_hi[axis])
+    }
+
+    /// Smallest and largest direction component on `axis` over the rays
+    /// (never NaN nor zero: `new` refuses those).
+    pub fn dir_range(&self, axis: usize) -> (f32, f32) {
+        range(&self.rays.d[axis])
     }
 
     /// Bit `i` set when some ray of the packet may meet box `i` on
@@ -166,8 +183,8 @@ impl Packet {
             let nb = boxes.b[self.near[a]][lane];
             let fb = boxes.b[self.near[a] ^ 1][lane];
             for r in 0..PACKET {
-                let n = (nb - self.origin[a][r]) * self.inv_dir[a][r];
-                let f = (fb - self.origin[a][r]) * self.inv_dir[a][r];
+                let n = (nb - self.rays.o[a][r]) * self.inv_dir[a][r];
+                let f = (fb - self.rays.o[a][r]) * self.inv_dir[a][r];
                 lo[r] = max_of(n, lo[r]);
                 hi[r] = min_of(f, hi[r]);
             }
@@ -179,25 +196,43 @@ impl Packet {
         mask & self.active
     }
 
-    /// The largest bound of the packet's rays.
+    /// The largest bound of the packet's rays (NaN bounds ignored, as a
+    /// left-to-right `max_of` fold would). Reduced pairwise: over numbers
+    /// that are not NaN `max_of` is associative, up to the sign of a zero,
+    /// which no comparison against the result can tell apart.
     #[inline(always)]
     fn widest(&self, bound: &[f32; PACKET]) -> f32 {
         let mut w = [f32::NEG_INFINITY; PACKET];
         for r in 0..PACKET {
-            if self.active >> r & 1 == 1 {
-                w[r] = bound[r];
-            }
+            let usable = self.active >> r & 1 == 1 && !bound[r].is_nan();
+            w[r] = if usable { bound[r] } else { f32::NEG_INFINITY };
         }
-        w.iter().fold(f32::NEG_INFINITY, |m, &b| max_of(b, m))
+        let mut half = PACKET / 2;
+        while half > 0 {
+            for i in 0..half {
+                w[i] = max_of(w[i + half], w[i]);
+            }
+            half /= 2;
+        }
+        w[0]
     }
 }
 
-/// Smallest and largest of sixteen finite numbers.
+/// Smallest and largest of sixteen numbers that are not NaN, reduced
+/// pairwise (the same numbers as a left-to-right fold, up to the sign of a
+/// zero, which the tests using them cannot tell apart).
 #[inline(always)]
 fn range(v: &[f32; PACKET]) -> (f32, f32) {
-    let lo = v.iter().fold(v[0], |m, &x| min_of(x, m));
-    let hi = v.iter().fold(v[0], |m, &x| max_of(x, m));
-    (lo, hi)
+    let (mut lo, mut hi) = (*v, *v);
+    let mut half = PACKET / 2;
+    while half > 0 {
+        for i in 0..half {
+            lo[i] = min_of(lo[i + half], lo[i]);
+            hi[i] = max_of(hi[i + half], hi[i]);
+        }
+        half /= 2;
+    }
+    (lo[0], hi[0])
 }
 
 /// `max` that keeps the accumulator when the candidate is NaN (one SIMD
@@ -224,7 +259,13 @@ fn min_of(candidate: f32, acc: f32) -> f32 {
 pub trait PacketVisitor {
     /// Tests `order[start..start + count]` against the rays set in `rays`
     /// and lowers their `bound`s to their closest hits so far.
-    fn leaf<K: Kernel>(&mut self, start: u32, count: u32, rays: u32, bound: &mut [f32; PACKET]);
+    fn leaf<K: RayLanesKernel>(
+        &mut self,
+        start: u32,
+        count: u32,
+        rays: u32,
+        bound: &mut [f32; PACKET],
+    );
 }
 
 /// A child waiting on the stack: its reference, the packet's lower bound on
@@ -277,7 +318,7 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn closest_packet_with<K: Kernel>(
+    fn closest_packet_with<K: RayLanesKernel>(
         &self,
         packet: &Packet,
         bound: &mut [f32; PACKET],
@@ -407,7 +448,7 @@ impl Stack {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::simd::RayBoxes;
+    use crate::accel::simd::{Kernel, RayBoxes};
 
     /// xorshift: deterministic test numbers in `[lo, hi)`.
     struct Rng(u64);

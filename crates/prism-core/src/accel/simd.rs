@@ -4,7 +4,9 @@
 //! `std::arch` and is chosen at run time. Both perform the same IEEE
 //! operations in the same order (no fused multiply-add), so they return
 //! bit-identical results, and the triangle test is bit-identical to the
-//! scalar `geometry::triangle::intersect`.
+//! scalar `geometry::triangle::intersect`. `RayLanesKernel` adds the
+//! packets' leaf test: one triangle against sixteen rays in the lanes, with
+//! the same arithmetic per (ray, triangle).
 
 use crate::geometry::intersect_triangle;
 use glam::Vec3;
@@ -300,6 +302,202 @@ mod avx2 {
     }
 }
 
+/// Sixteen rays in lanes (structure of arrays) for the packet leaf test:
+/// `o[axis][ray]`, `d[axis][ray]`.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub struct Rays16 {
+    pub o: [[f32; RAYS]; 3],
+    pub d: [[f32; RAYS]; 3],
+}
+
+/// Rays in a `Rays16`.
+pub const RAYS: usize = 16;
+
+/// The lanes of one triangle tested against sixteen rays: distance and
+/// barycentric weights per ray.
+#[derive(Default)]
+#[repr(C, align(64))]
+pub struct RayHits16 {
+    pub t: [f32; RAYS],
+    pub alpha: [f32; RAYS],
+    pub beta: [f32; RAYS],
+}
+
+/// The packet's leaf test: one triangle against sixteen rays in the
+/// lanes. Per (ray, triangle) it performs the IEEE operations of
+/// `geometry::intersect_triangle` in the same order (no fused
+/// multiply-add), so every kernel, and the single-ray ones, agree bit for bit.
+pub trait RayLanesKernel: Kernel {
+    /// Bit `r` set when ray `r`, one of the bits of `test`, hits `v1 v2 v3`
+    /// at `0 < t < limit[r]` (edges included); the hit's values are in
+    /// `out` (for set bits only).
+    fn triangle_rays(
+        rays: &Rays16,
+        test: u32,
+        tri: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32;
+}
+
+impl RayLanesKernel for Portable {
+    #[inline(always)]
+    fn triangle_rays(
+        rays: &Rays16,
+        test: u32,
+        [v1, v2, v3]: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        let mut mask = 0;
+        for r in (0..RAYS).filter(|r| test >> r & 1 == 1) {
+            let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
+            let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
+            if let Some(hit) = intersect_triangle(o, d, v1, v2, v3, limit[r]) {
+                out.t[r] = hit.t;
+                out.alpha[r] = hit.alpha;
+                out.beta[r] = hit.beta;
+                mask |= 1 << r;
+            }
+        }
+        mask
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod ray_lanes {
+    use super::{Avx2, RayHits16, RayLanesKernel, Rays16, LANES, RAYS};
+    use glam::Vec3;
+    use std::arch::x86_64::*;
+
+    /// The triangle's first corner and edges (`e1 = v2 - v1` and
+    /// `e2 = v3 - v1`, the scalar test's own subtractions, once for all rays).
+    #[inline(always)]
+    fn edges([v1, v2, v3]: [Vec3; 3]) -> [Vec3; 3] {
+        [v1, v2 - v1, v3 - v1]
+    }
+
+    impl RayLanesKernel for Avx2 {
+        #[inline(always)]
+        fn triangle_rays(
+            rays: &Rays16,
+            test: u32,
+            tri: [Vec3; 3],
+            limit: &[f32; RAYS],
+            out: &mut RayHits16,
+        ) -> u32 {
+            let [v1, e1, e2] = edges(tri);
+            let mut mask = 0;
+            // Halves without a ray to test are skipped (a 4×4 tile's
+            // top or bottom two rows).
+            for at in [0, LANES].into_iter().filter(|at| test >> at & 0xFF != 0) {
+                // SAFETY: only reached from `avx2,fma` functions entered
+                // after run-time detection; every load and store is of
+                // eight floats inside a sixteen-float array.
+                mask |= unsafe { half_rays(rays, at, v1, e1, e2, limit, out) } << at;
+            }
+            mask & test
+        }
+    }
+
+    /// Rays `at..at + 8` against one triangle (the steps of
+    /// `geometry::intersect_triangle`, eight rays per instruction).
+    #[inline(always)]
+    unsafe fn half_rays(
+        rays: &Rays16,
+        at: usize,
+        v1: Vec3,
+        e1: Vec3,
+        e2: Vec3,
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        let d = load3_8(&rays.d, at);
+        let o = load3_8(&rays.o, at);
+        let (e1, e2) = (splat8(e1), splat8(e2));
+        let pv = cross8(d, e2);
+        let det = dot8(e1, pv);
+        let zero = _mm256_setzero_ps();
+        let one = _mm256_set1_ps(1.0);
+        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
+        let mut ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
+        );
+        let inv = _mm256_div_ps(one, det);
+        let s = sub8(o, splat8(v1));
+        let alpha = _mm256_mul_ps(dot8(s, pv), inv);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
+        let q = cross8(s, e1);
+        let beta = _mm256_mul_ps(dot8(d, q), inv);
+        let reject = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
+        );
+        ok = _mm256_andnot_ps(reject, ok);
+        let t = _mm256_mul_ps(dot8(e2, q), inv);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
+        let limit = _mm256_loadu_ps(limit[at..].as_ptr());
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, limit));
+        let mask = _mm256_movemask_ps(ok) as u32;
+        if mask != 0 {
+            _mm256_storeu_ps(out.t[at..].as_mut_ptr(), t);
+            _mm256_storeu_ps(out.alpha[at..].as_mut_ptr(), alpha);
+            _mm256_storeu_ps(out.beta[at..].as_mut_ptr(), beta);
+        }
+        mask
+    }
+
+    /// Lanes `at..at + 8` of three sixteen-float arrays.
+    #[inline(always)]
+    unsafe fn load3_8(v: &[[f32; RAYS]; 3], at: usize) -> [__m256; 3] {
+        [
+            _mm256_loadu_ps(v[0][at..].as_ptr()),
+            _mm256_loadu_ps(v[1][at..].as_ptr()),
+            _mm256_loadu_ps(v[2][at..].as_ptr()),
+        ]
+    }
+
+    #[inline(always)]
+    unsafe fn splat8(v: Vec3) -> [__m256; 3] {
+        [
+            _mm256_set1_ps(v.x),
+            _mm256_set1_ps(v.y),
+            _mm256_set1_ps(v.z),
+        ]
+    }
+
+    #[inline(always)]
+    unsafe fn sub8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+        [
+            _mm256_sub_ps(a[0], b[0]),
+            _mm256_sub_ps(a[1], b[1]),
+            _mm256_sub_ps(a[2], b[2]),
+        ]
+    }
+
+    /// `a × b` per lane, in `Vec3::cross` order.
+    #[inline(always)]
+    unsafe fn cross8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+        [
+            _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(b[1], a[2])),
+            _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(b[2], a[0])),
+            _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(b[0], a[1])),
+        ]
+    }
+
+    /// `a · b` per lane, in `Vec3::dot` order.
+    #[inline(always)]
+    unsafe fn dot8(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+            _mm256_mul_ps(a[2], b[2]),
+        )
+    }
+}
+
 /// Whether the AVX2 kernels can run here (checked once, then cached by
 /// `std`).
 #[inline]
@@ -412,5 +610,78 @@ mod tests {
             }
         }
         assert!(box_hits > 5000 && tri_hits > 1000, "{box_hits} {tri_hits}");
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx_triangle_rays(
+        rays: &Rays16,
+        test: u32,
+        tri: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        Avx2::triangle_rays(rays, test, tri, limit, out)
+    }
+
+    /// One triangle against sixteen rays in lanes: the portable and AVX2
+    /// kernels report exactly the tested rays the scalar test hits, with
+    /// its bits.
+    #[test]
+    fn ray_lanes_kernels_agree_with_the_scalar_test_bit_for_bit() {
+        let mut rng = Rng(0xD1B54A32D192ED03);
+        let mut hits = 0;
+        for round in 0..20000 {
+            let mut rays = Rays16::default();
+            let mut limit = [0.0; RAYS];
+            let (o, d) = (rng.vec(-3.0, 3.0), rng.vec(-1.0, 1.0));
+            for (r, limit) in limit.iter_mut().enumerate() {
+                // Coherent packets mostly, unrelated rays sometimes.
+                let (o, d) = if round % 4 == 0 {
+                    (rng.vec(-3.0, 3.0), rng.vec(-1.0, 1.0))
+                } else {
+                    (o, d + Vec3::new(rng.f(-0.2, 0.2), rng.f(-0.2, 0.2), 0.0))
+                };
+                for a in 0..3 {
+                    rays.o[a][r] = o[a];
+                    rays.d[a][r] = d[a];
+                }
+                *limit = if rng.f(0.0, 1.0) < 0.5 {
+                    f32::INFINITY
+                } else {
+                    rng.f(0.0, 5.0)
+                };
+            }
+            let tri = [0, 1, 2].map(|_| rng.vec(-2.0, 2.0));
+            // Both halves, one half, scattered rays.
+            let test = match round % 3 {
+                0 => 0xFFFF,
+                1 => 0x00FF << (8 * (round / 3 % 2)),
+                _ => (rng.f(0.0, 1.0) * 65536.0) as u32 & 0xFFFF,
+            };
+            let (mut h1, mut h2) = (RayHits16::default(), RayHits16::default());
+            let m1 = Portable::triangle_rays(&rays, test, tri, &limit, &mut h1);
+            // SAFETY: AVX2 and FMA were detected.
+            let m2 = if has_avx2() {
+                unsafe { avx_triangle_rays(&rays, test, tri, &limit, &mut h2) }
+            } else {
+                return;
+            };
+            assert_eq!(m1, m2, "round {round}");
+            for (r, &limit) in limit.iter().enumerate() {
+                let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
+                let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
+                let want = intersect_triangle(o, d, tri[0], tri[1], tri[2], limit)
+                    .filter(|_| test >> r & 1 == 1);
+                assert_eq!(m1 >> r & 1 == 1, want.is_some(), "round {round} ray {r}");
+                if let Some(w) = want {
+                    let bits = |h: &RayHits16| [h.t[r], h.alpha[r], h.beta[r]].map(f32::to_bits);
+                    let want = [w.t, w.alpha, w.beta].map(f32::to_bits);
+                    assert_eq!(bits(&h1), want);
+                    assert_eq!(bits(&h2), want);
+                    hits += 1;
+                }
+            }
+        }
+        assert!(hits > 2000, "{hits}");
     }
 }

@@ -7,7 +7,7 @@
 //!
 //! Why the answers are the single ray's: each ray is shown (at least) every
 //! leaf the single-ray traversal shows it and tested with the same triangle
-//! kernel and the same `Closest::limit`/`offer`, so it ends with the
+//! arithmetic and the same `Closest::limit`/`offer`, so it ends with the
 //! closest (distance, object) hit. The one order-dependent case is an exact
 //! distance tie (two triangles of one object sharing an edge the ray goes
 //! through): the ray that meets one is traced again by `intersect`. Rays the
@@ -17,10 +17,11 @@
 //! `intersect` does.
 
 use super::{Closest, Found, OnShapes, Query, Search, World};
-use crate::accel::simd::{Kernel, TriLanes, LANES};
+use crate::accel::simd::{RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS};
 use crate::accel::{Bvh, Packet, PacketVisitor, PACKET};
 use crate::geometry::triangle::TriHit;
 use crate::geometry::{Ray, SurfaceHit};
+use glam::Vec3;
 
 impl World {
     /// `out[i] = self.intersect(&rays[i], t_max)` for every `i` below both
@@ -79,7 +80,7 @@ impl World {
         };
         let ray = |i: usize| &rays[i.min(n - 1)];
         let mut single = 0u32;
-        let queries: [Query; PACKET] = if self.none_moved(&rays[..n]) {
+        let queries: [Query; PACKET] = if self.none_moved(&packet) {
             std::array::from_fn(|i| unmoved(ray(i), t_max))
         } else {
             // Moved rays keep the single-ray path (their origins are far
@@ -100,12 +101,7 @@ impl World {
             }
             queries
         };
-        let mut leaves = OnTrianglePacket {
-            world: self,
-            queries: &queries,
-            best: std::array::from_fn(|i| Closest::none(queries[i].t_max)),
-            ties: 0,
-        };
+        let mut leaves = OnTrianglePacket::new(self, &queries, packet.rays());
         let mut bound: [f32; PACKET] = std::array::from_fn(|i| queries[i].t_max);
         traverse(&self.tri_bvh, &packet, &mut bound, &mut leaves);
         single |= leaves.ties;
@@ -119,13 +115,13 @@ impl World {
         leaves.ties
     }
 
-    /// Whether `prepare` leaves every ray of `rays` where it is (no ray
+    /// Whether `prepare` leaves every ray of `packet` where it is (no ray
     /// starts far outside the world), decided once for the packet: the
     /// rays' direction signs agree (`Packet::new` checked), so each ray's
     /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
     /// `prepare`'s own operations (rounding is monotone), at most the
     /// largest over the corners of the packet's origin and direction ranges.
-    fn none_moved(&self, rays: &[Ray]) -> bool {
+    fn none_moved(&self, packet: &Packet) -> bool {
         if self.bounds.is_empty() {
             return true;
         }
@@ -134,8 +130,9 @@ impl World {
         let diag = (hi - lo).length();
         let mut enter = f64::NEG_INFINITY;
         for a in 0..3 {
-            let (o_lo, o_hi) = extent(rays, |r| r.origin[a]);
-            let (d_lo, d_hi) = extent(rays, |r| r.dir[a]);
+            let (o_lo, o_hi) = packet.origin_range(a);
+            let (d_lo, d_hi) = packet.dir_range(a);
+            let (o_lo, o_hi, d_lo, d_hi) = (o_lo as f64, o_hi as f64, d_lo as f64, d_hi as f64);
             let plane = if d_lo > 0.0 { lo[a] } else { hi[a] };
             for x in [plane - o_lo, plane - o_hi] {
                 for inv in [1.0 / d_lo, 1.0 / d_hi] {
@@ -177,26 +174,57 @@ fn unmoved(ray: &Ray, t_max: f32) -> Query {
     }
 }
 
-/// Smallest and largest of `f` over `rays`, widened to f64.
-fn extent(rays: &[Ray], f: impl Fn(&Ray) -> f32) -> (f64, f64) {
-    let lo = rays.iter().map(&f).fold(f32::INFINITY, f32::min);
-    let hi = rays.iter().map(&f).fold(f32::NEG_INFINITY, f32::max);
-    (lo as f64, hi as f64)
-}
-
-/// Leaves of the triangle BVH shown to a packet: each ray passed in tests
-/// the block with the single-ray kernel call (`World::test_triangles`).
+/// Leaves of the triangle BVH shown to a packet: the rays passed in test
+/// the block ray by ray with the single-ray kernel call, or triangle by
+/// triangle with all rays in the lanes (`RayLanesKernel::triangle_rays`,
+/// the same arithmetic); either way each ray is offered its hits in the
+/// block's order with the limit it had on entering the leaf, exactly as
+/// `World::test_triangles` does.
 struct OnTrianglePacket<'a> {
     world: &'a World,
     queries: &'a [Query; PACKET],
+    /// The packet's origins and directions in lanes: those of the queries
+    /// of its rays (`prepare` moved none of them).
+    rays: &'a Rays16,
     best: [Closest; PACKET],
     /// Rays that met a hit at exactly their best distance so far.
     ties: u32,
 }
 
-impl PacketVisitor for OnTrianglePacket<'_> {
+// The packet's rays are the kernel's lanes.
+const _: () = assert!(PACKET == RAYS);
+
+impl<'a> OnTrianglePacket<'a> {
+    fn new(world: &'a World, queries: &'a [Query; PACKET], rays: &'a Rays16) -> Self {
+        OnTrianglePacket {
+            world,
+            queries,
+            rays,
+            best: std::array::from_fn(|i| Closest::none(queries[i].t_max)),
+            ties: 0,
+        }
+    }
+
+    /// Ray `r` is offered its hit of triangle `tri` (as `World::test_triangles`
+    /// does); an exact tie with its best so far is remembered.
     #[inline(always)]
-    fn leaf<K: Kernel>(&mut self, block: u32, count: u32, rays: u32, bound: &mut [f32; PACKET]) {
+    fn offer(&mut self, r: usize, tri: usize, hit: TriHit) {
+        let best = &mut self.best[r];
+        if hit.t == best.t && !matches!(best.found, Found::Nothing) {
+            self.ties |= 1 << r;
+        }
+        best.offer(hit.t, Found::Triangle(tri as u32, hit), self.world);
+    }
+
+    /// The leaf one ray at a time, all its triangles in one kernel call.
+    #[inline(always)]
+    fn leaf_per_ray<K: RayLanesKernel>(
+        &mut self,
+        block: u32,
+        count: u32,
+        rays: u32,
+        bound: &mut [f32; PACKET],
+    ) {
         let tris = self.world.tris.block(block as usize);
         let first = block as usize * LANES;
         let in_leaf = (1u32 << count) - 1;
@@ -204,9 +232,9 @@ impl PacketVisitor for OnTrianglePacket<'_> {
         while rays != 0 {
             let r = rays.trailing_zeros() as usize;
             rays &= rays - 1;
-            let (q, best) = (&self.queries[r], &mut self.best[r]);
+            let q = &self.queries[r];
             let mut lanes = TriLanes::default();
-            let limit = best.limit(q.t_max);
+            let limit = self.best[r].limit(q.t_max);
             let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & in_leaf;
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
@@ -216,12 +244,70 @@ impl PacketVisitor for OnTrianglePacket<'_> {
                     alpha: lanes.alpha[i],
                     beta: lanes.beta[i],
                 };
-                if hit.t == best.t && !matches!(best.found, Found::Nothing) {
-                    self.ties |= 1 << r;
-                }
-                best.offer(hit.t, Found::Triangle((first + i) as u32, hit), self.world);
+                self.offer(r, first + i, hit);
             }
-            bound[r] = best.t;
+            bound[r] = self.best[r].t;
+        }
+    }
+
+    /// The leaf one triangle at a time, all the rays in one kernel call;
+    /// each ray keeps the limit it had on entering the leaf, so it is
+    /// offered the same hits in the same order as by `leaf_per_ray`.
+    #[inline(always)]
+    fn leaf_lanes<K: RayLanesKernel>(
+        &mut self,
+        block: u32,
+        count: u32,
+        rays: u32,
+        bound: &mut [f32; PACKET],
+    ) {
+        let tris = self.world.tris.block(block as usize);
+        let first = block as usize * LANES;
+        let limit: [f32; PACKET] =
+            std::array::from_fn(|r| self.best[r].limit(self.queries[r].t_max));
+        let mut hits = RayHits16::default();
+        for i in 0..(count as usize).min(LANES) {
+            let corner =
+                |k: usize| Vec3::new(tris.c[3 * k][i], tris.c[3 * k + 1][i], tris.c[3 * k + 2][i]);
+            let tri = [corner(0), corner(1), corner(2)];
+            let mut mask = K::triangle_rays(self.rays, rays, tri, &limit, &mut hits);
+            while mask != 0 {
+                let r = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let hit = TriHit {
+                    t: hits.t[r],
+                    alpha: hits.alpha[r],
+                    beta: hits.beta[r],
+                };
+                self.offer(r, first + i, hit);
+            }
+        }
+        let mut rays = rays;
+        while rays != 0 {
+            let r = rays.trailing_zeros() as usize;
+            rays &= rays - 1;
+            bound[r] = self.best[r].t;
+        }
+    }
+}
+
+impl PacketVisitor for OnTrianglePacket<'_> {
+    #[inline(always)]
+    fn leaf<K: RayLanesKernel>(
+        &mut self,
+        block: u32,
+        count: u32,
+        rays: u32,
+        bound: &mut [f32; PACKET],
+    ) {
+        // A ray per pass (eight triangles a pass) or a triangle per pass
+        // (eight rays a pass, a half of the packet without rays skipped):
+        // whichever makes fewer passes.
+        let halves = (rays & 0xFF != 0) as u32 + (rays >> 8 != 0) as u32;
+        if count * halves > rays.count_ones() {
+            self.leaf_per_ray::<K>(block, count, rays, bound)
+        } else {
+            self.leaf_lanes::<K>(block, count, rays, bound)
         }
     }
 }
@@ -414,13 +500,13 @@ mod tests {
                 4,
                 rng.range(0.001, 0.2) as f32,
             );
-            if Packet::new(0xFFFF, |i| (rays[i].origin, rays[i].dir)).is_none() {
+            let Some(packet) = Packet::new(0xFFFF, |i| (rays[i].origin, rays[i].dir)) else {
                 continue;
-            }
+            };
             let any_moved = rays
                 .iter()
                 .any(|r| w.prepare(r, f32::INFINITY).t_shift != 0.0);
-            if w.none_moved(&rays) {
+            if w.none_moved(&packet) {
                 assert!(!any_moved, "{eye:?}");
                 kept += 1;
             }
@@ -448,5 +534,44 @@ mod tests {
             }
         }
         assert!(hits > 200, "{hits}");
+    }
+
+    /// The two leaf tests (a ray per pass, a triangle per pass) leave the
+    /// same best hit, bit for bit, and the same ties, on every block of the
+    /// world for whole, half and scattered packets.
+    #[test]
+    fn per_ray_and_per_triangle_leaf_tests_agree() {
+        use crate::accel::simd::Portable;
+        let w = mesh_world(6);
+        let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
+        let (mut hits, mut ties, mut packets) = (0, 0, 0);
+        for (k, chunk) in rays.chunks(PACKET).enumerate() {
+            let Some(packet) = Packet::new(0xFFFF, |i| (chunk[i].origin, chunk[i].dir)) else {
+                continue;
+            };
+            packets += 1;
+            let queries: [Query; PACKET] = std::array::from_fn(|i| unmoved(&chunk[i], 6.0));
+            let mut a = OnTrianglePacket::new(&w, &queries, packet.rays());
+            let mut b = OnTrianglePacket::new(&w, &queries, packet.rays());
+            let (mut bound_a, mut bound_b) = ([6.0; PACKET], [6.0; PACKET]);
+            let masks = [0xFFFF, 0x00FF, 0xFF00, (0x8421 << (k % 4)) & 0xFFFF];
+            for block in 0..(w.tris.slots() / LANES) as u32 {
+                let mask = masks[block as usize % masks.len()];
+                a.leaf_per_ray::<Portable>(block, LANES as u32, mask, &mut bound_a);
+                b.leaf_lanes::<Portable>(block, LANES as u32, mask, &mut bound_b);
+                assert_eq!(bound_a.map(f32::to_bits), bound_b.map(f32::to_bits));
+            }
+            assert_eq!(a.ties, b.ties);
+            ties += a.ties.count_ones();
+            for (x, y) in a.best.iter().zip(&b.best) {
+                let key = |c: &Closest| match c.found {
+                    Found::Triangle(i, h) => Some((i, [h.t, h.alpha, h.beta].map(f32::to_bits))),
+                    _ => None,
+                };
+                assert_eq!(key(x), key(y));
+                hits += key(x).is_some() as usize;
+            }
+        }
+        assert!(hits > 50 && packets > 8, "{hits} {ties} {packets}");
     }
 }
