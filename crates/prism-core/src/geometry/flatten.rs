@@ -6,7 +6,7 @@
 
 use super::csg::{Csg, CsgNode, Leaf};
 use super::polygon::Polygon;
-use super::solid::{Ball, Solid};
+use super::solid::{Hull, Solid};
 use super::triangle::TriangleSet;
 use crate::diagnostics::Diagnostic;
 use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
@@ -42,13 +42,21 @@ impl Body {
         }
     }
 
-    /// A ball for cheap rejection (`Ball::may_cross`): a solid's own;
+    /// Bounds for the BVH: a solid's `tight_bounds`, otherwise `bounds`.
+    pub fn tight_bounds(&self) -> super::Aabb {
+        match self {
+            Body::Solid(s) => s.tight_bounds(),
+            _ => self.bounds(),
+        }
+    }
+
+    /// A hull for cheap rejection (`Hull::may_cross`): a solid's own;
     /// polygons (whose plane crossing is cheap already, and loses accuracy
     /// on grazing lines) and CSG are never rejected by it.
-    pub fn ball(&self) -> Ball {
+    pub fn hull(&self) -> Hull {
         match self {
-            Body::Solid(s) => s.ball(),
-            Body::Polygon(_) | Body::Csg(_) => Ball::EVERYWHERE,
+            Body::Solid(s) => s.hull(),
+            Body::Polygon(_) | Body::Csg(_) => Hull::EVERYWHERE,
         }
     }
 

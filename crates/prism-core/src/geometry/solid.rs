@@ -135,33 +135,68 @@ fn similarity_scale(m: DMat3) -> Option<f64> {
     (is_scaled_identity && scale_sq > 0.0).then(|| m.x_axis.length())
 }
 
-/// A ball that holds a shape, in world space.
+/// What holds a shape in world space, for rejecting lines cheaply: a ball
+/// and, for cones and cylinders, the infinite cylinder about their axis
+/// through the ball's centre. The renderer keeps the two parts in separate
+/// arrays, so that scenes of spheres walk 32 bytes per shape.
+#[derive(Clone, Copy, Debug)]
+pub struct Hull {
+    pub ball: Ball,
+    pub axis: Axis,
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct Ball {
     pub center: DVec3,
     pub radius: f64,
 }
 
-impl Ball {
+/// A unit axis and a radius about it; an infinite radius for none.
+#[derive(Clone, Copy, Debug)]
+pub struct Axis {
+    pub dir: DVec3,
+    pub radius: f64,
+}
+
+/// Both radii are padded by `1e-9` of themselves plus `1e-12` of the
+/// distance to the line's origin (`w` is the ball's centre minus that
+/// origin): about a thousand times the rounding of these tests and of the
+/// crossings themselves (a few ulps of `|t| + size/|d|`), so a rejection
+/// holds for the rounded crossings too, not only the exact ones.
+#[inline]
+fn padded(radius: f64, w: DVec3) -> f64 {
+    radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs())
+}
+
+impl Hull {
     /// Holds everything: lines are never rejected.
-    pub const EVERYWHERE: Ball = Ball {
-        center: DVec3::ZERO,
-        radius: f64::INFINITY,
-    };
+    pub const EVERYWHERE: Hull = Hull::ball(DVec3::ZERO, f64::INFINITY);
+
+    pub const fn ball(center: DVec3, radius: f64) -> Hull {
+        Hull {
+            ball: Ball { center, radius },
+            axis: Axis::NONE,
+        }
+    }
 
     /// `false` only when the line `o + t·d` (`inv_dd = 1 / d·d`) surely has
-    /// no crossing with the shape inside with `lo < t < hi`, i.e. when it
-    /// misses the ball or meets it only outside that range; then the
-    /// shape's `crossings` report nothing in the range either, so callers
-    /// may skip them. The radius is padded by `1e-9` of itself plus `1e-12`
-    /// of the distance to the line's origin: about a thousand times the
-    /// rounding of this test and of the crossings themselves (a few ulps of
-    /// `|t| + size/|d|`), so the answer `false` holds for the rounded
-    /// crossings too, not only the exact ones.
+    /// no crossing with the shape inside with `lo < t < hi` (see `Ball` and
+    /// `Axis`); then the shape's `crossings` report nothing in the range
+    /// either, so callers may skip them. (The world keeps balls and axes in
+    /// arrays of their own and tests the two parts itself, like this.)
+    #[cfg(test)]
+    pub fn may_cross(&self, o: DVec3, d: DVec3, inv_dd: f64, lo: f64, hi: f64) -> bool {
+        self.ball.may_cross(o, d, inv_dd, lo, hi) && self.axis.may_cross(self.ball.center - o, d)
+    }
+}
+
+impl Ball {
+    /// `false` when the line `o + t·d` misses the (padded) ball or meets it
+    /// only outside `lo < t < hi`.
     #[inline]
     pub fn may_cross(&self, o: DVec3, d: DVec3, inv_dd: f64, lo: f64, hi: f64) -> bool {
         let w = self.center - o;
-        let r = self.radius * (1.0 + 1e-9) + 1e-12 * (w.x.abs() + w.y.abs() + w.z.abs());
+        let r = padded(self.radius, w);
         let t_center = w.dot(d) * inv_dd;
         let miss_sq = w.cross(d).length_squared() * inv_dd;
         // Half the chord, squared, in units of `t`.
@@ -174,6 +209,45 @@ impl Ball {
     }
 }
 
+impl Axis {
+    pub const NONE: Axis = Axis {
+        dir: DVec3::Z,
+        radius: f64::INFINITY,
+    };
+
+    /// `false` when the line `o + t·d` passes farther than the (padded)
+    /// radius from the axis through `o + w`.
+    #[inline]
+    pub fn may_cross(&self, w: DVec3, d: DVec3) -> bool {
+        if !self.radius.is_finite() {
+            return true;
+        }
+        // Distance between the line and the axis: |w·m| / |m|; parallel
+        // lines (m = 0) are never rejected.
+        let m = d.cross(self.dir);
+        let r = padded(self.radius, w);
+        let wm = w.dot(m);
+        wm * wm <= r * r * m.length_squared()
+    }
+}
+
+/// The unit world axis and the common scale of `x` and `y` when `m` maps
+/// canonical circles about `z` onto circles about its `z` column (its `x`
+/// and `y` columns orthogonal, of equal length, and orthogonal to `z`), to
+/// rounding.
+fn round_about_z(m: DMat3) -> Option<(DVec3, f64)> {
+    let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
+    let scale_sq = x.length_squared();
+    let tolerance = 1e-12;
+    let unit_z = z.try_normalize()?;
+    let orthogonal = |a: DVec3, b: DVec3| a.dot(b).abs() <= tolerance * a.length() * b.length();
+    let round = (y.length_squared() - scale_sq).abs() <= tolerance * scale_sq
+        && orthogonal(x, y)
+        && orthogonal(x, z)
+        && orthogonal(y, z);
+    (round && scale_sq > 0.0).then(|| (unit_z, scale_sq.sqrt()))
+}
+
 #[derive(Clone, Debug)]
 pub struct Solid {
     pub kind: SolidKind,
@@ -183,9 +257,9 @@ pub struct Solid {
     to_object: DMat4,
     /// World-space diagonal of the bounds, for error bounds near the origin.
     size: f64,
-    /// A world ball around the solid, for rejecting lines cheaply before
+    /// A world hull around the solid, for rejecting lines cheaply before
     /// `crossings`.
-    ball: Ball,
+    hull: Hull,
 }
 
 impl Solid {
@@ -244,27 +318,26 @@ impl Solid {
             to_world,
             to_object,
             size: 0.0,
-            ball: Ball::EVERYWHERE,
+            hull: Hull::EVERYWHERE,
         };
         let (lo, hi) = solid.world_bounds();
         solid.size = (hi - lo).length();
-        solid.ball = solid.world_ball();
+        solid.hull = solid.world_hull();
         Some(solid)
     }
 
     /// The sphere itself for similarity spheres; otherwise the ball about
-    /// the centre of the canonical bounds through their farthest corner.
+    /// the centre of the canonical bounds through their farthest corner,
+    /// and for cones whose cross-sections stay circles the cylinder about
+    /// their axis.
     /// Tori keep an infinite ball (no rejection): their quartic's roots are
     /// not held to the few-ulp accuracy `may_cross` relies on.
-    fn world_ball(&self) -> Ball {
+    fn world_hull(&self) -> Hull {
         if let Placement::Round { center, inv_radius } = self.placement {
-            return Ball {
-                center,
-                radius: 1.0 / inv_radius,
-            };
+            return Hull::ball(center, 1.0 / inv_radius);
         }
         if matches!(self.kind, SolidKind::Torus(_)) {
-            return Ball::EVERYWHERE;
+            return Hull::EVERYWHERE;
         }
         let (lo, hi) = self.local_bounds();
         let center = self.to_world.transform_point3((lo + hi) * 0.5);
@@ -278,12 +351,21 @@ impl Solid {
                 (self.to_world.transform_point3(corner) - center).length()
             })
             .fold(0.0, f64::max);
-        Ball { center, radius }
+        let mut hull = Hull::ball(center, radius);
+        if let SolidKind::Cone(f) = &self.kind {
+            if let Some((axis, scale)) = round_about_z(DMat3::from_mat4(self.to_world)) {
+                hull.axis = Axis {
+                    dir: axis,
+                    radius: f.r0.max(f.r1) * scale,
+                };
+            }
+        }
+        hull
     }
 
-    /// The world ball around the solid, for `Ball::may_cross`.
-    pub fn ball(&self) -> Ball {
-        self.ball
+    /// The world hull around the solid, for `Hull::may_cross`.
+    pub fn hull(&self) -> Hull {
+        self.hull
     }
 
     pub fn is_closed(&self) -> bool {
@@ -318,9 +400,45 @@ impl Solid {
         (wlo, whi)
     }
 
-    /// World bounds, rounded outward to f32.
+    /// World bounds, rounded outward to f32: the box about the canonical
+    /// bounds' corners (what the world's bounds, and so `World::prepare`,
+    /// are made of).
     pub fn bounds(&self) -> Aabb {
+        self.rounded_out(self.world_bounds())
+    }
+
+    /// Bounds as tight as the shape allows, for the BVH: an ellipsoid's
+    /// and a frustum's own extent (the box of its two end discs) rather
+    /// than the box of their transformed canonical corners, which is up to
+    /// √2 wider across the axis of a slanted cylinder; other kinds as
+    /// `bounds`. Never larger than `bounds`.
+    pub fn tight_bounds(&self) -> Aabb {
         let (lo, hi) = self.world_bounds();
+        let (tight_lo, tight_hi) = match &self.kind {
+            SolidKind::Sphere => self.ellipse_extent(DVec3::ZERO, 1.0, true),
+            SolidKind::Cone(f) => {
+                let (lo0, hi0) = self.ellipse_extent(DVec3::ZERO, f.r0, false);
+                let (lo1, hi1) = self.ellipse_extent(DVec3::Z, f.r1, false);
+                (lo0.min(lo1), hi0.max(hi1))
+            }
+            SolidKind::Box | SolidKind::Torus(_) => (lo, hi),
+        };
+        self.rounded_out((tight_lo.max(lo), tight_hi.min(hi)))
+    }
+
+    /// The world box of the canonical circle (or, `with_z`, sphere) of
+    /// `radius` about the canonical `centre` in the `x, y` plane: each axis
+    /// reaches `radius` times the length of its row of the linear part.
+    fn ellipse_extent(&self, centre: DVec3, radius: f64, with_z: bool) -> (DVec3, DVec3) {
+        let m = DMat3::from_mat4(self.to_world).transpose();
+        let z = if with_z { 1.0 } else { 0.0 };
+        let reach = |row: DVec3| radius * (row * DVec3::new(1.0, 1.0, z)).length();
+        let extent = DVec3::new(reach(m.x_axis), reach(m.y_axis), reach(m.z_axis));
+        let c = self.to_world.transform_point3(centre);
+        (c - extent, c + extent)
+    }
+
+    fn rounded_out(&self, (lo, hi): (DVec3, DVec3)) -> Aabb {
         let pad = self.size * 1e-9;
         let down = |v: f64| next_down((v - pad) as f32);
         let up = |v: f64| next_up((v + pad) as f32);
@@ -618,33 +736,52 @@ mod tests {
 
     fn may_cross(solid: &Solid, o: DVec3, d: DVec3, lo: f64, hi: f64) -> bool {
         solid
-            .ball()
+            .hull()
             .may_cross(o, d, 1.0 / d.length_squared(), lo, hi)
     }
 
-    /// A similarity sphere, whose ball is the sphere itself.
-    fn round_sphere(rng: &mut Rng) -> Solid {
-        let shape = Shape::Sphere {
-            center: rng.vec(-1.0, 1.0),
-            radius: rng.range(0.01, 2.0),
+    /// A sphere or cone under a similarity, whose hull is tight: the
+    /// sphere itself, the cone's axis cylinder.
+    fn similar_solid(rng: &mut Rng, kind: usize) -> Solid {
+        let shape = if kind == 0 {
+            Shape::Sphere {
+                center: rng.vec(-1.0, 1.0),
+                radius: rng.range(0.01, 2.0),
+            }
+        } else {
+            Shape::Cone {
+                base: rng.vec(-1.0, 1.0),
+                base_radius: rng.range(0.0, 0.3),
+                apex: rng.vec(-1.0, 1.0),
+                apex_radius: rng.range(0.05, 0.3),
+                capped: kind == 2,
+            }
         };
         let m = DMat4::from_translation(rng.vec(-50.0, 50.0))
             * DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0))
             * DMat4::from_scale(DVec3::splat(rng.range(0.5, 2.0)));
         let solid = Solid::from_shape(&shape, m, 0).expect("non-degenerate");
-        assert!(matches!(solid.placement, Placement::Round { .. }));
+        assert!(kind != 0 || matches!(solid.placement, Placement::Round { .. }));
+        assert!(kind == 0 || solid.hull().axis.radius.is_finite());
         solid
     }
 
-    /// A line tangent to the solid's ball give or take a relative
-    /// `1e-12 .. 1e-4` of its radius, either side, from 1 to 40 away.
+    /// A line tangent to the hull's cylinder (or ball) give or take a
+    /// relative `1e-12 .. 1e-4` of its radius, either side.
     fn grazing_line(rng: &mut Rng, solid: &Solid) -> (DVec3, DVec3) {
-        let Ball { center, radius } = solid.ball();
-        let (u, v) = rng.unit().any_orthonormal_pair();
+        let h = solid.hull();
+        let (axis, radius) = if h.axis.radius.is_finite() {
+            (h.axis.dir, h.axis.radius)
+        } else {
+            (rng.unit(), h.ball.radius)
+        };
+        let (u, v) = axis.any_orthonormal_pair();
         let side = if rng.range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
         let off = 1.0 + side * 10f64.powf(rng.range(-12.0, -4.0));
-        let touch = center + u * radius * off;
-        (touch - v * rng.range(1.0, 40.0), v)
+        let along = axis * rng.range(-0.5, 0.5) * h.ball.radius;
+        let touch = h.ball.center + along + u * radius * off;
+        let d = (v + axis * rng.range(-0.3, 0.3)).normalize();
+        (touch - d * rng.range(1.0, 40.0), d)
     }
 
     #[test]
@@ -653,8 +790,8 @@ mod tests {
         let mut rejected = 0;
         for i in 0..30000 {
             let kind = i % 5;
-            let solid = match (kind, i % 2) {
-                (0, 0) => round_sphere(&mut rng),
+            let solid = match i % 2 {
+                0 if kind < 4 => similar_solid(&mut rng, kind),
                 _ => random_solid(&mut rng, kind),
             };
             let (o, d) = match i % 3 {
@@ -672,6 +809,93 @@ mod tests {
             }
         }
         assert!(rejected > 8000, "only {rejected} rejected");
+    }
+
+    #[test]
+    fn tight_bounds_hold_every_crossing_inside_the_corner_bounds() {
+        let mut rng = Rng::new(77);
+        let mut crossings = 0;
+        for i in 0..4000 {
+            let solid = random_solid(&mut rng, i % 5);
+            let (tight, loose) = (solid.tight_bounds(), solid.bounds());
+            assert!(tight.min.cmpge(loose.min).all() && tight.max.cmple(loose.max).all());
+            let (o, d) = line_through_bounds(&mut rng, &solid);
+            for c in solid.crossings(o, d).as_slice() {
+                let p = (o + c.t * d).as_vec3();
+                assert!(
+                    p.cmpge(tight.min).all() && p.cmple(tight.max).all(),
+                    "kind {}: {p} outside {tight:?}",
+                    i % 5
+                );
+                crossings += 1;
+            }
+        }
+        assert!(crossings > 2000, "{crossings}");
+    }
+
+    #[test]
+    fn a_slanted_cylinder_is_bounded_by_its_end_discs() {
+        // Radius 0.1 along (1, 1, 0)/√2, length 2: each disc reaches
+        // 0.1/√2 along x and y and 0.1 along z.
+        let end = DVec3::new(1.0, 1.0, 0.0) * std::f64::consts::SQRT_2;
+        let rod = Shape::Cone {
+            base: DVec3::ZERO,
+            base_radius: 0.1,
+            apex: end,
+            apex_radius: 0.1,
+            capped: false,
+        };
+        let solid = Solid::from_shape(&rod, DMat4::IDENTITY, 0).expect("non-degenerate");
+        let b = solid.tight_bounds();
+        let r = 0.1 / std::f64::consts::SQRT_2;
+        let expected_min = DVec3::new(-r, -r, -0.1);
+        let expected_max = DVec3::new(end.x + r, end.y + r, 0.1);
+        assert!(
+            (b.min.as_dvec3() - expected_min).abs().max_element() < 1e-6,
+            "{b:?}"
+        );
+        assert!(
+            (b.max.as_dvec3() - expected_max).abs().max_element() < 1e-6,
+            "{b:?}"
+        );
+        // The corner box is wider across the axis.
+        let corners = solid.bounds();
+        assert!(
+            corners.min.z < -0.1 - 1e-3 || (corners.min.x as f64) < -r - 1e-3,
+            "{corners:?}"
+        );
+    }
+
+    #[test]
+    fn lines_beside_a_cylinder_are_rejected_by_its_axis() {
+        let rod = Shape::Cone {
+            base: DVec3::ZERO,
+            base_radius: 0.1,
+            apex: DVec3::new(0.0, 0.0, 4.0),
+            apex_radius: 0.1,
+            capped: false,
+        };
+        let solid = Solid::from_shape(&rod, DMat4::IDENTITY, 0).expect("non-degenerate");
+        assert_eq!(solid.hull().axis.dir, DVec3::Z);
+        assert!((solid.hull().axis.radius - 0.1).abs() < 1e-15);
+        // Inside the ball (radius ~2) but 0.15 from the axis.
+        assert!(!may_cross(
+            &solid,
+            DVec3::new(-5.0, 0.15, 1.0),
+            DVec3::X,
+            0.0,
+            1e9
+        ));
+        assert!(may_cross(
+            &solid,
+            DVec3::new(-5.0, 0.05, 1.0),
+            DVec3::X,
+            0.0,
+            1e9
+        ));
+        let stretched = DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0));
+        let solid = Solid::from_shape(&rod, stretched, 0).expect("non-degenerate");
+        assert!(solid.hull().axis.radius.is_infinite());
     }
 
     #[test]

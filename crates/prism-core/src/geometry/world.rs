@@ -4,8 +4,8 @@
 use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
-use super::solid::{Ball, Crossing, WorldSurface};
-use super::triangle::{PackedTriangles, TriHit};
+use super::solid::{Axis, Ball, Crossing, SolidKind, WorldSurface};
+use super::triangle::{intersect as intersect_triangle, PackedTriangles, TriHit};
 use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
@@ -151,11 +151,16 @@ pub struct World {
     shape_bvh: Bvh,
     /// `shape_bvh`'s leaf order: indices into `shapes`.
     shape_order: Vec<u32>,
-    /// The shapes' balls in the same order, packed so that rejecting a
-    /// shape touches 32 bytes instead of the shape.
+    /// The shapes' hulls (see `Hull`) in the same order, packed so that
+    /// rejecting a shape touches 32 or 64 bytes instead of the shape.
     shape_balls: Vec<Ball>,
+    shape_axes: Vec<Axis>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
+    /// A lower bound on the largest channel of the product of `Kt` over
+    /// all transparent crossings any segment can have (1 when every
+    /// material is opaque, 0 when unbounded); see `transmittance_hinted`.
+    least_transmittance: f64,
     /// Per material: whether it has a texture (hits on other materials
     /// skip their texture coordinate's trigonometry).
     textured: Vec<bool>,
@@ -194,21 +199,29 @@ impl World {
             .chain(&shape_bounds)
             .copied()
             .reduce(|| Aabb::EMPTY, Aabb::union);
+        // The BVH gets the tighter boxes; the world's bounds (which decide
+        // where `prepare` moves far rays) stay as they were.
+        let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.tight_bounds()).collect();
         let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
         let leaves = tri_bvh.renumber_leaves();
         drop(tri_bounds);
         let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, SHAPE_LEAVES);
-        Ok(World {
+        let mut world = World {
             tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
             shape_balls: shape_order
                 .iter()
-                .map(|&i| flat.shapes[i as usize].body.ball())
+                .map(|&i| flat.shapes[i as usize].body.hull().ball)
+                .collect(),
+            shape_axes: shape_order
+                .iter()
+                .map(|&i| flat.shapes[i as usize].body.hull().axis)
                 .collect(),
             shapes: flat.shapes,
             shape_bvh,
             shape_order,
             transmission: scene.materials.iter().map(|m| m.transmission).collect(),
+            least_transmittance: 1.0,
             textured: scene
                 .materials
                 .iter()
@@ -217,7 +230,59 @@ impl World {
             bounds,
             objects: flat.objects,
             degenerate_shapes: flat.degenerate_shapes,
-        })
+        };
+        world.least_transmittance = world.least_transmittance();
+        Ok(world)
+    }
+
+    /// See `World::least_transmittance`: every transparent primitive
+    /// crossed as often as a line can cross it (a triangle or polygon once,
+    /// a torus four times, other solids twice), each `Kt` channel capped at
+    /// one. It is 0 (no bound) with CSG beside transparent materials, with
+    /// a non-finite `Kt`, or past 10,000 such crossings.
+    fn least_transmittance(&self) -> f64 {
+        if self.transmission.iter().all(|kt| *kt == Color::ZERO) {
+            return 1.0;
+        }
+        let triangles = self.tris.materials.iter().map(|&m| Some((m, 1)));
+        let shapes = self.shapes.iter().map(|s| match &s.body {
+            Body::Solid(solid) => {
+                let torus = matches!(solid.kind, SolidKind::Torus(_));
+                Some((solid.material, if torus { 4 } else { 2 }))
+            }
+            Body::Polygon(p) => Some((p.material, 1)),
+            Body::Csg(_) => None,
+        });
+        let mut transparent: Vec<(Color, i32)> = Vec::new();
+        let mut total = 0;
+        for primitive in triangles.chain(shapes) {
+            let Some((material, count)) = primitive else {
+                return 0.0;
+            };
+            let kt = self.kt(material);
+            if kt == Color::ZERO {
+                continue;
+            }
+            total += count;
+            if total > 10_000 || !kt.is_finite() {
+                return 0.0;
+            }
+            transparent.push((kt, count));
+        }
+        let channel = |c: usize| {
+            (transparent.iter()).fold(1.0f64, |p, (kt, count)| {
+                p * (kt[c].clamp(0.0, 1.0) as f64).powi(*count)
+            })
+        };
+        channel(0).max(channel(1)).max(channel(2))
+    }
+
+    /// The transmission of `material`; unknown ones are opaque.
+    fn kt(&self, material: u32) -> Color {
+        self.transmission
+            .get(material as usize)
+            .copied()
+            .unwrap_or(Color::ZERO)
     }
 
     /// Shapes left out because they have no extent (zero radius or size,
@@ -259,6 +324,7 @@ impl World {
                 .sum::<usize>()
             + self.shape_order.capacity() * 4
             + self.shape_balls.capacity() * std::mem::size_of::<Ball>()
+            + self.shape_axes.capacity() * std::mem::size_of::<Axis>()
             + self.transmission.capacity() * 12
             + self.textured.capacity()
             + self.tri_bvh.memory_bytes()
@@ -486,7 +552,30 @@ impl World {
     /// `(0, t_max)` (SPEC 4); stops early once all channels are below
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
+        let mut no_hint = u32::MAX;
+        self.transmittance_hinted(ray, t_max, cutoff, &mut no_hint)
+    }
+
+    /// `transmittance`, trying the primitive `*occluder` first (an
+    /// `Occluder` from an earlier call; any value is safe): shadow rays of
+    /// one light from nearby points are often blocked by the same one. When
+    /// it is opaque and crosses the segment, the answer is zero without a
+    /// traversal, which would find zero too: it stops at the first opaque
+    /// crossing it meets, or earlier only once the transparent ones take
+    /// the product below `cutoff`, which `least_transmittance` (with a
+    /// margin far above the rounding of the products) rules out.
+    /// `*occluder` becomes what blocked the ray when the traversal found it.
+    pub fn transmittance_hinted(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        cutoff: f32,
+        occluder: &mut u32,
+    ) -> Color {
         let q = self.prepare(ray, t_max);
+        if (cutoff as f64) < self.least_transmittance * (1.0 - 1e-3) && self.blocks(*occluder, &q) {
+            return Color::ZERO;
+        }
         let mut search = Search::new(self, &q, cutoff);
         let shifted = Ray::new(q.o, q.d);
         self.tri_bvh
@@ -495,7 +584,37 @@ impl World {
             self.shape_bvh
                 .any(&shifted, q.t_max, &mut OnShapes(&mut search));
         }
+        if search.done.is_some() {
+            *occluder = search.occluder;
+        }
         search.done.unwrap_or(search.shade)
+    }
+
+    /// Whether `occluder` names an opaque triangle or solid or polygon
+    /// that the segment `(0, t_max)` crosses, by the same tests as the
+    /// traversals.
+    fn blocks(&self, occluder: u32, q: &Query) -> bool {
+        let t_max = q.t_max as f64;
+        if occluder & TRIANGLE_OCCLUDER != 0 {
+            let tri = (occluder & !TRIANGLE_OCCLUDER) as usize;
+            // `materials` has one entry per slot of the blocks.
+            match self.tris.materials.get(tri) {
+                Some(&m) if self.kt(m) == Color::ZERO => {}
+                _ => return false,
+            }
+            let [v1, v2, v3] = self.tris.vertices(tri);
+            return intersect_triangle(q.o, q.d, v1, v2, v3, q.t_max).is_some();
+        }
+        match self.shapes.get(occluder as usize).map(|s| &s.body) {
+            Some(Body::Solid(solid)) if self.kt(solid.material) == Color::ZERO => {
+                let c = solid.crossings(q.o64, q.d64);
+                c.as_slice().iter().any(|c| c.t > 0.0 && c.t < t_max)
+            }
+            Some(Body::Polygon(p)) if self.kt(p.material) == Color::ZERO => {
+                p.crossing_within(q.o64, q.d64, 0.0, t_max).is_some()
+            }
+            _ => false,
+        }
     }
 
     /// `transmittance` through the portable kernels.
@@ -582,6 +701,10 @@ impl World {
     }
 }
 
+/// `Search::occluder` of a triangle: its slot with this bit set; shapes
+/// are their index (below `MAX_PRIMITIVES`, far below this bit).
+const TRIANGLE_OCCLUDER: u32 = 1 << 31;
+
 /// The state of one query while the BVHs show it their leaves.
 struct Search<'a> {
     world: &'a World,
@@ -591,6 +714,9 @@ struct Search<'a> {
     shade: Color,
     cutoff: f32,
     done: Option<Color>,
+    /// The primitive whose crossing ended a transmittance query (see
+    /// `TRIANGLE_OCCLUDER`).
+    occluder: u32,
     /// `1 / d·d` of the f64 direction, for `Ball::may_cross`.
     inv_dd: f64,
 }
@@ -604,6 +730,7 @@ impl<'a> Search<'a> {
             shade: Color::ONE,
             cutoff,
             done: None,
+            occluder: u32::MAX,
             inv_dd: 1.0 / q.d64.length_squared(),
         }
     }
@@ -634,6 +761,7 @@ impl Visitor for OnTriangles<'_, '_> {
             let material = w.tris.materials[first + i];
             if let Some(done) = w.cross(material, 1, s.cutoff, &mut s.shade) {
                 s.done = Some(done);
+                s.occluder = TRIANGLE_OCCLUDER | (first + i) as u32;
                 return true;
             }
         }
@@ -648,11 +776,13 @@ impl OnShapes<'_, '_> {
     /// Whether the line may cross the shape at leaf position `j` on
     /// `(0, limit)`; when not, the shape surely has no crossing there and
     /// is not looked at.
-    #[inline]
+    #[inline(always)]
     fn may_cross(&self, j: usize, limit: f64) -> bool {
         let s = &*self.0;
+        let (o, d) = (s.q.o64, s.q.d64);
         let ball = &s.world.shape_balls[j];
-        ball.may_cross(s.q.o64, s.q.d64, s.inv_dd, 0.0, limit)
+        ball.may_cross(o, d, s.inv_dd, 0.0, limit)
+            && s.world.shape_axes[j].may_cross(ball.center - o, d)
     }
 }
 
@@ -679,6 +809,7 @@ impl Visitor for OnShapes<'_, '_> {
             let i = s.world.shape_order[j];
             if let Some(done) = s.world.attenuate_shape(i, s.q, s.cutoff, &mut shade) {
                 self.0.done = Some(done);
+                self.0.occluder = i;
                 return true;
             }
         }
@@ -737,5 +868,140 @@ mod prepare_tests {
             assert!(!world.starts_near(&Ray::new(o, Vec3::X)));
         }
         assert!(!world.starts_near(&Ray::new(Vec3::new(3.0, -1.0, 2.0), Vec3::NAN)));
+    }
+}
+
+#[cfg(test)]
+mod hint_tests {
+    use super::*;
+    use crate::geometry::world_tests::{group, scene_with, sphere, triangles, Rng};
+    use crate::scene::{Material, Node, Shape};
+    use glam::DMat4;
+
+    /// Spheres, open and capped cylinders and quads under random
+    /// transforms, and a cloud of triangles; `glass` of every ten shapes
+    /// (and of every ten triangles) get material 1 (`Kt = (0.5, 0.5, 0.25)`),
+    /// the others the opaque material 0.
+    fn scene(seed: u64, glass: usize) -> Scene {
+        let mut rng = Rng::new(seed);
+        let mut s = scene_with(vec![]);
+        // Every channel below one, so the cut-off can end a query early.
+        s.materials[1].transmission = Color::new(0.5, 0.5, 0.25);
+        let mut nodes = Vec::new();
+        for i in 0..60 {
+            let material = (i % 10 < glass) as u32;
+            let c = rng.vec(-6.0, 6.0);
+            let shape = match i % 3 {
+                0 => Shape::Sphere {
+                    center: c,
+                    radius: rng.range(0.3, 1.5),
+                },
+                1 => Shape::Cone {
+                    base: c,
+                    base_radius: rng.range(0.1, 0.8),
+                    apex: c + rng.vec(-3.0, 3.0),
+                    apex_radius: rng.range(0.1, 0.8),
+                    capped: i % 2 == 0,
+                },
+                _ => Shape::Polygon {
+                    vertices: vec![
+                        c,
+                        c + DVec3::X * 2.0,
+                        c + DVec3::new(2.0, 2.0, 0.5),
+                        c + DVec3::Y * 2.0,
+                    ],
+                    normals: None,
+                },
+            };
+            let m = DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0));
+            nodes.push(group(m, vec![Node::Shape { shape, material }]));
+        }
+        for material in [0, 1] {
+            let mut verts = Vec::new();
+            let count = if material == 1 {
+                glass * 4
+            } else {
+                40 - glass * 4
+            };
+            for _ in 0..count {
+                let c = rng.vec(-8.0, 8.0);
+                for _ in 0..3 {
+                    verts.push((c + rng.vec(-1.5, 1.5)).as_vec3().to_array());
+                }
+            }
+            if !verts.is_empty() {
+                nodes.push(triangles(&mut s, &verts, material));
+            }
+        }
+        s.root = Node::group(nodes);
+        s
+    }
+
+    #[test]
+    fn any_hint_gives_the_unhinted_answer_bit_for_bit() {
+        for (seed, glass) in [(1, 0), (2, 0), (3, 1), (4, 3)] {
+            let w = World::build(&scene(seed, glass), 0.0).unwrap();
+            assert!(w.least_transmittance > 0.0);
+            let mut rng = Rng::new(seed * 17);
+            let mut carried = u32::MAX;
+            let (mut skipped, mut blocked) = (0, 0);
+            for k in 0..6000 {
+                // Rays from a few nearby origins toward nearby targets, so
+                // that hints are often right.
+                let o = DVec3::new(0.0, 0.0, 9.0) + rng.vec(-0.5, 0.5) * (k % 7) as f64;
+                let target = rng.vec(-6.0, 6.0);
+                let ray = Ray::new(o.as_vec3(), (target - o).normalize().as_vec3());
+                let t_max = rng.range(3.0, 30.0) as f32;
+                let cutoff = [0.0, 1e-4, 0.2, 0.9][k % 4];
+                let expected = w.transmittance(&ray, t_max, cutoff);
+                let junk = [
+                    carried,
+                    u32::MAX,
+                    TRIANGLE_OCCLUDER | 1_000_000,
+                    (rng.next() * 70.0) as u32,
+                    TRIANGLE_OCCLUDER | (rng.next() * 300.0) as u32,
+                ];
+                let q = w.prepare(&ray, t_max);
+                for hint in junk {
+                    let mut h = hint;
+                    let got = w.transmittance_hinted(&ray, t_max, cutoff, &mut h);
+                    assert_eq!(
+                        got.to_array().map(f32::to_bits),
+                        expected.to_array().map(f32::to_bits)
+                    );
+                    skipped += w.blocks(hint, &q) as usize;
+                    if hint == carried {
+                        carried = h;
+                    }
+                }
+                blocked += (expected == Color::ZERO) as usize;
+            }
+            // Random targets: the hint is right only now and then.
+            assert!(blocked > 1000 && skipped > 100, "{blocked} {skipped}");
+        }
+    }
+
+    #[test]
+    fn least_transmittance_bounds_every_transparent_crossing() {
+        let opaque = World::build(&scene(5, 0), 0.0).unwrap();
+        assert_eq!(opaque.least_transmittance, 1.0);
+        // A sphere (two crossings) and a triangle (one) of Kt = (0.5, 0.5, 0.25).
+        let mut s = scene_with(vec![]);
+        let mut tinted = Material::default_material();
+        tinted.transmission = Color::new(0.5, 0.5, 0.25);
+        let m = s.add_material(tinted);
+        let tri = triangles(
+            &mut s,
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            m,
+        );
+        s.root = Node::group(vec![
+            sphere(DVec3::ZERO, 1.0, m),
+            sphere(DVec3::X * 3.0, 1.0, 0),
+            tri,
+        ]);
+        let w = World::build(&s, 0.0).unwrap();
+        // The triangle's block pads with material 0 (opaque): 0.5³.
+        assert_eq!(w.least_transmittance, 0.125);
     }
 }

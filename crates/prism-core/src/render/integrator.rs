@@ -11,6 +11,30 @@ use super::texture;
 use crate::geometry::{Ray, SurfaceHit, World};
 use crate::scene::{Color, Material, Scene, Texture};
 use glam::Vec3;
+use std::cell::Cell;
+
+/// Lights, and recursion depths, whose last occluder each thread
+/// remembers (see `Whitted::transmittance`); deeper rays share the last
+/// depth's slots.
+const REMEMBERED_LIGHTS: usize = 8;
+const REMEMBERED_DEPTHS: usize = 6;
+
+thread_local! {
+    /// Per light and depth left, the shape that last blocked one of this
+    /// thread's shadow rays: `World::transmittance_hinted` tries it first.
+    /// Only a hint (the answer does not depend on it), so threads need not
+    /// agree. Depths have their own: a pixel's camera hit and its
+    /// reflection's hit are far apart, their neighbours' are not.
+    static LAST_OCCLUDER: [Cell<u32>; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS] =
+        const { [const { Cell::new(u32::MAX) }; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS] };
+}
+
+/// Which `LAST_OCCLUDER` slot shadow rays toward `light` from a hit with
+/// `depth` levels left use; `None` past the remembered lights.
+fn occluder_slot(light: usize, depth: u32) -> Option<usize> {
+    let depth = (depth as usize).min(REMEMBERED_DEPTHS - 1);
+    (light < REMEMBERED_LIGHTS).then_some(depth * REMEMBERED_LIGHTS + light)
+}
 
 /// Everything the recursion reads; shared by all threads.
 pub struct Whitted<'a> {
@@ -89,8 +113,9 @@ impl<'a> Whitted<'a> {
         let n = face_forward(hit.ns, w);
         let s = self.surface_colors(hit);
         let mut color = s.emissive + self.ambient * s.ambient;
-        for emitter in &self.emitters {
-            color += self.direct(emitter, hit, n, w, &s, st);
+        for (light, emitter) in self.emitters.iter().enumerate() {
+            let slot = occluder_slot(light, depth);
+            color += self.direct(slot, emitter, hit, n, w, &s, st);
         }
         if depth == 0 {
             return color;
@@ -133,8 +158,10 @@ impl<'a> Whitted<'a> {
     }
 
     /// One light's direct and back-lighting terms at `hit`, shadowed.
+    #[allow(clippy::too_many_arguments)]
     fn direct(
         &self,
+        slot: Option<usize>,
         emitter: &Emitter,
         hit: &SurfaceHit,
         n: Vec3,
@@ -150,13 +177,14 @@ impl<'a> Whitted<'a> {
         if unshadowed.max_element() <= 0.0 {
             return Color::ZERO;
         }
-        inc.strength * self.shadow(emitter, hit, inc.l, inc.dist, st) * unshadowed
+        inc.strength * self.shadow(slot, emitter, hit, inc.l, inc.dist, st) * unshadowed
     }
 
     /// `S_L` (SPEC 4): the transmittance from the hit to the light, averaged
     /// over the light's shadow rays; 1 without shadows.
     fn shadow(
         &self,
+        slot: Option<usize>,
         emitter: &Emitter,
         hit: &SurfaceHit,
         l: Vec3,
@@ -179,11 +207,23 @@ impl<'a> Whitted<'a> {
             };
             let origin = hit.spawn_origin(dir);
             st.stats.shadow += 1;
-            sum += self
-                .world
-                .transmittance(&Ray::new(origin, dir), t_max, self.cutoff);
+            sum += self.transmittance(slot, &Ray::new(origin, dir), t_max);
         }
         sum / n as f32
+    }
+
+    /// The shadow ray's transmittance, the last occluder of its `slot` on
+    /// this thread tried first.
+    fn transmittance(&self, slot: Option<usize>, ray: &Ray, t_max: f32) -> Color {
+        let Some(slot) = slot else {
+            return self.world.transmittance(ray, t_max, self.cutoff);
+        };
+        LAST_OCCLUDER.with(|last| {
+            let mut occluder = last[slot].get();
+            let t = (self.world).transmittance_hinted(ray, t_max, self.cutoff, &mut occluder);
+            last[slot].set(occluder);
+            t
+        })
     }
 
     fn material(&self, hit: &SurfaceHit) -> &Material {

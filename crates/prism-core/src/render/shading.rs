@@ -50,9 +50,18 @@ pub fn light_response(
     il_diffuse: Color,
     il_specular: Color,
 ) -> Color {
+    // Without `Ks` the highlight's `powf` is skipped: a finite exponent
+    // in `[0, 1e7)` keeps `spec` finite (its base is at most 1 + a few
+    // ulps), so the term is `0·IL_s·0`, the same (signed) zero or NaN as
+    // with the true `spec`.
+    let no_highlight = s.specular == Color::ZERO && (0.0..1e7).contains(&s.shininess);
     let side = |m: Vec3| {
-        s.diffuse * il_diffuse * m.dot(l).max(0.0)
-            + s.specular * il_specular * phong_specular(m, l, w, s.shininess)
+        let spec = if no_highlight {
+            0.0
+        } else {
+            phong_specular(m, l, w, s.shininess)
+        };
+        s.diffuse * il_diffuse * m.dot(l).max(0.0) + s.specular * il_specular * spec
     };
     if s.transmission == Color::ZERO {
         return side(n);
@@ -172,6 +181,36 @@ mod tests {
         // N = 0 and v·R = 0 (viewer along l... here v ⟂ R): 0^0 = 1.
         let perp = Vec3::new(1.0, 0.0, 1.0).normalize();
         assert_eq!(phong_specular(n, l, perp, 0.0), 1.0);
+    }
+
+    #[test]
+    fn no_highlight_without_ks_is_the_full_formula_bit_for_bit() {
+        let mut state = 0x9E3779B97F4A7C15u64;
+        let mut unit = || {
+            let mut c = || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+            };
+            Vec3::new(c(), c(), c()).normalize_or(Vec3::Z)
+        };
+        for i in 0..2000 {
+            let shininess = [0.0, 1.0, 3.0827, 100000.0, 9.9e6][i % 5];
+            let s = matte(0.7, 0.0, [0.0, 0.4][i % 2], shininess);
+            let (n, w, l) = (unit(), unit(), unit());
+            let il = Color::new(1.0, -0.5, 0.0);
+            let side = |m: Vec3| {
+                s.diffuse * il * m.dot(l).max(0.0)
+                    + s.specular * il * phong_specular(m, l, w, s.shininess)
+            };
+            let full = side(n) + s.transmission * side(-n);
+            let got = light_response(&s, n, w, l, il, il);
+            assert_eq!(
+                got.to_array().map(f32::to_bits),
+                full.to_array().map(f32::to_bits)
+            );
+        }
     }
 
     #[test]
