@@ -11,25 +11,26 @@ use super::texture;
 use crate::geometry::{Ray, SurfaceHit, World};
 use crate::scene::{Color, Material, Scene, Texture};
 use glam::Vec3;
-use std::cell::Cell;
 
-/// Lights, and recursion depths, whose last occluder each thread
-/// remembers (see `Whitted::transmittance`); deeper rays share the last
-/// depth's slots.
+/// Lights, and recursion depths, whose last occluder a tile remembers (see
+/// `Whitted::transmittance`); deeper rays share the last depth's slots.
 const REMEMBERED_LIGHTS: usize = 8;
 const REMEMBERED_DEPTHS: usize = 6;
 
-thread_local! {
-    /// Per light and depth left, the shape that last blocked one of this
-    /// thread's shadow rays: `World::transmittance_hinted` tries it first.
-    /// Only a hint (the answer does not depend on it), so threads need not
-    /// agree. Depths have their own: a pixel's camera hit and its
-    /// reflection's hit are far apart, their neighbours' are not.
-    static LAST_OCCLUDER: [Cell<u32>; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS] =
-        const { [const { Cell::new(u32::MAX) }; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS] };
+/// Per light and depth left, the shape that last blocked a shadow ray of
+/// the tile being rendered: `World::transmittance_hinted` tries it first.
+/// Only a hint (the answer does not depend on it). Depths have their own:
+/// a pixel's camera hit and its reflection's hit are far apart, their
+/// neighbours' are not.
+pub struct Occluders([u32; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS]);
+
+impl Default for Occluders {
+    fn default() -> Self {
+        Occluders([u32::MAX; REMEMBERED_LIGHTS * REMEMBERED_DEPTHS])
+    }
 }
 
-/// Which `LAST_OCCLUDER` slot shadow rays toward `light` from a hit with
+/// Which `Occluders` slot shadow rays toward `light` from a hit with
 /// `depth` levels left use; `None` past the remembered lights.
 fn occluder_slot(light: usize, depth: u32) -> Option<usize> {
     let depth = (depth as usize).min(REMEMBERED_DEPTHS - 1);
@@ -54,10 +55,11 @@ pub struct Whitted<'a> {
 }
 
 /// What one pixel's rays carry besides the ray: its generator (sphere-light
-/// samples) and its ray counters.
+/// samples), its tile's ray counters and remembered occluders.
 pub struct PixelState<'s> {
     pub rng: &'s mut Rng,
     pub stats: &'s mut RayStats,
+    pub occluders: &'s mut Occluders,
 }
 
 impl<'a> Whitted<'a> {
@@ -207,23 +209,24 @@ impl<'a> Whitted<'a> {
             };
             let origin = hit.spawn_origin(dir);
             st.stats.shadow += 1;
-            sum += self.transmittance(slot, &Ray::new(origin, dir), t_max);
+            sum += self.transmittance(slot, &Ray::new(origin, dir), t_max, st.occluders);
         }
         sum / n as f32
     }
 
-    /// The shadow ray's transmittance, the last occluder of its `slot` on
-    /// this thread tried first.
-    fn transmittance(&self, slot: Option<usize>, ray: &Ray, t_max: f32) -> Color {
-        let Some(slot) = slot else {
-            return self.world.transmittance(ray, t_max, self.cutoff);
-        };
-        LAST_OCCLUDER.with(|last| {
-            let mut occluder = last[slot].get();
-            let t = (self.world).transmittance_hinted(ray, t_max, self.cutoff, &mut occluder);
-            last[slot].set(occluder);
-            t
-        })
+    /// The shadow ray's transmittance, the last occluder of its `slot`
+    /// tried first.
+    fn transmittance(
+        &self,
+        slot: Option<usize>,
+        ray: &Ray,
+        t_max: f32,
+        occluders: &mut Occluders,
+    ) -> Color {
+        match slot.and_then(|s| occluders.0.get_mut(s)) {
+            Some(last) => (self.world).transmittance_hinted(ray, t_max, self.cutoff, last),
+            None => self.world.transmittance(ray, t_max, self.cutoff),
+        }
     }
 
     fn material(&self, hit: &SurfaceHit) -> &Material {

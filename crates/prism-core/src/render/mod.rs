@@ -36,7 +36,7 @@ use crate::geometry::World;
 use crate::scene::{Color, Scene};
 use camera::render_error;
 use glam::Vec2;
-use integrator::{PixelState, Whitted};
+use integrator::{Occluders, PixelState, Whitted};
 use rayon::prelude::*;
 use sampler::{stratified, Rng};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -170,12 +170,13 @@ impl TileJob<'_> {
             aov: Vec::with_capacity(if self.options.aov.is_some() { n } else { 0 }),
             stats: RayStats::default(),
         };
+        let mut occluders = Occluders::default();
         for by in (tile.y0..tile.y1).step_by(BLOCK as usize) {
             for bx in (tile.x0..tile.x1).step_by(BLOCK as usize) {
                 let block: Vec<(u32, u32)> = (by..(by + BLOCK).min(tile.y1))
                     .flat_map(|y| (bx..(bx + BLOCK).min(tile.x1)).map(move |x| (x, y)))
                     .collect();
-                let colors = self.block(&block, &mut out.stats);
+                let colors = self.block(&block, &mut out.stats, &mut occluders);
                 for (&(x, y), c) in block.iter().zip(colors) {
                     out.pixels[((y - tile.y0) * tw + (x - tile.x0)) as usize] = c;
                 }
@@ -196,7 +197,12 @@ impl TileJob<'_> {
     /// intersected as one packet; each pixel keeps its own generator, used
     /// in the same order as when pixels were traced one by one, so the
     /// image does not depend on the grouping.
-    fn block(&self, pixels: &[(u32, u32)], stats: &mut RayStats) -> Vec<Color> {
+    fn block(
+        &self,
+        pixels: &[(u32, u32)],
+        stats: &mut RayStats,
+        occluders: &mut Occluders,
+    ) -> Vec<Color> {
         let samples = self.options.samples;
         let mut rngs: Vec<Rng> = pixels.iter().map(|&(x, y)| Rng::for_pixel(x, y)).collect();
         let mut sums = vec![Color::ZERO; pixels.len()];
@@ -212,7 +218,11 @@ impl TileJob<'_> {
             for ((ray, hit), (rng, sum)) in
                 rays.iter().zip(&hits).zip(rngs.iter_mut().zip(&mut sums))
             {
-                let mut st = PixelState { rng, stats };
+                let mut st = PixelState {
+                    rng,
+                    stats,
+                    occluders,
+                };
                 *sum += self.tracer.trace_from(
                     ray,
                     hit.as_ref(),

@@ -349,6 +349,7 @@ fn one_sample_is_the_pixel_centre() {
         let mut st = integrator::PixelState {
             rng: &mut rng,
             stats: &mut stats,
+            occluders: &mut Default::default(),
         };
         let centre = rays.ray(x, y, glam::Vec2::splat(0.5));
         assert_eq!(
@@ -563,6 +564,7 @@ fn packets_of_camera_rays_give_the_pixels_of_single_rays() {
                 let mut st = integrator::PixelState {
                     rng: &mut rng,
                     stats: &mut stats,
+                    occluders: &mut Default::default(),
                 };
                 sum += tracer.trace(&ray, o.depth, Color::ONE, &mut st);
             }
