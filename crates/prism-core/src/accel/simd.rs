@@ -165,7 +165,7 @@ mod avx2 {
 
     /// `a × b` per lane, in `Vec3::cross` order.
     #[inline(always)]
-    unsafe fn cross(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    pub(super) unsafe fn cross(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
         [
             _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(b[1], a[2])),
             _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(b[2], a[0])),
@@ -175,7 +175,7 @@ mod avx2 {
 
     /// `a · b` per lane, in `Vec3::dot` order.
     #[inline(always)]
-    unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
+    pub(super) unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
         _mm256_add_ps(
             _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
             _mm256_mul_ps(a[2], b[2]),
@@ -183,7 +183,7 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn sub(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
+    pub(super) unsafe fn sub(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
         [
             _mm256_sub_ps(a[0], b[0]),
             _mm256_sub_ps(a[1], b[1]),
@@ -192,7 +192,7 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn splat(v: Vec3) -> [__m256; 3] {
+    pub(super) unsafe fn splat(v: Vec3) -> [__m256; 3] {
         [
             _mm256_set1_ps(v.x),
             _mm256_set1_ps(v.y),
@@ -367,6 +367,7 @@ impl RayLanesKernel for Portable {
 
 #[cfg(target_arch = "x86_64")]
 mod ray_lanes {
+    use super::avx2::{cross, dot, splat, sub};
     use super::{Avx2, RayHits16, RayLanesKernel, Rays16, LANES, RAYS};
     use glam::Vec3;
     use std::arch::x86_64::*;
@@ -415,9 +416,9 @@ mod ray_lanes {
     ) -> u32 {
         let d = load3_8(&rays.d, at);
         let o = load3_8(&rays.o, at);
-        let (e1, e2) = (splat8(e1), splat8(e2));
-        let pv = cross8(d, e2);
-        let det = dot8(e1, pv);
+        let (e1, e2) = (splat(e1), splat(e2));
+        let pv = cross(d, e2);
+        let det = dot(e1, pv);
         let zero = _mm256_setzero_ps();
         let one = _mm256_set1_ps(1.0);
         let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
@@ -426,18 +427,18 @@ mod ray_lanes {
             _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
         );
         let inv = _mm256_div_ps(one, det);
-        let s = sub8(o, splat8(v1));
-        let alpha = _mm256_mul_ps(dot8(s, pv), inv);
+        let s = sub(o, splat(v1));
+        let alpha = _mm256_mul_ps(dot(s, pv), inv);
         ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
         ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
-        let q = cross8(s, e1);
-        let beta = _mm256_mul_ps(dot8(d, q), inv);
+        let q = cross(s, e1);
+        let beta = _mm256_mul_ps(dot(d, q), inv);
         let reject = _mm256_or_ps(
             _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
             _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
         );
         ok = _mm256_andnot_ps(reject, ok);
-        let t = _mm256_mul_ps(dot8(e2, q), inv);
+        let t = _mm256_mul_ps(dot(e2, q), inv);
         ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
         let limit = _mm256_loadu_ps(limit[at..].as_ptr());
         ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, limit));
@@ -458,43 +459,6 @@ mod ray_lanes {
             _mm256_loadu_ps(v[1][at..].as_ptr()),
             _mm256_loadu_ps(v[2][at..].as_ptr()),
         ]
-    }
-
-    #[inline(always)]
-    unsafe fn splat8(v: Vec3) -> [__m256; 3] {
-        [
-            _mm256_set1_ps(v.x),
-            _mm256_set1_ps(v.y),
-            _mm256_set1_ps(v.z),
-        ]
-    }
-
-    #[inline(always)]
-    unsafe fn sub8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
-        [
-            _mm256_sub_ps(a[0], b[0]),
-            _mm256_sub_ps(a[1], b[1]),
-            _mm256_sub_ps(a[2], b[2]),
-        ]
-    }
-
-    /// `a × b` per lane, in `Vec3::cross` order.
-    #[inline(always)]
-    unsafe fn cross8(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
-        [
-            _mm256_sub_ps(_mm256_mul_ps(a[1], b[2]), _mm256_mul_ps(b[1], a[2])),
-            _mm256_sub_ps(_mm256_mul_ps(a[2], b[0]), _mm256_mul_ps(b[2], a[0])),
-            _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(b[0], a[1])),
-        ]
-    }
-
-    /// `a · b` per lane, in `Vec3::dot` order.
-    #[inline(always)]
-    unsafe fn dot8(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
-        _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
-            _mm256_mul_ps(a[2], b[2]),
-        )
     }
 }
 
