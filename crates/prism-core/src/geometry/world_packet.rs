@@ -81,7 +81,7 @@ impl World {
         let ray = |i: usize| &rays[i.min(n - 1)];
         let mut single = 0u32;
         let queries: [Query; PACKET] = if self.none_moved(&packet) {
-            std::array::from_fn(|i| unmoved(ray(i), t_max))
+            std::array::from_fn(|i| Query::unshifted(ray(i), t_max))
         } else {
             // Moved rays keep the single-ray path (their origins are far
             // apart); the packet goes on without them.
@@ -159,18 +159,6 @@ impl World {
         self.shape_bvh
             .closest(&shifted, bound, &mut OnShapes(&mut search));
         self.finish(q, &search.best)
-    }
-}
-
-/// What `World::prepare` returns for a ray it does not move.
-fn unmoved(ray: &Ray, t_max: f32) -> Query {
-    Query {
-        o: ray.origin,
-        d: ray.dir,
-        o64: ray.origin.as_dvec3(),
-        d64: ray.dir.as_dvec3(),
-        t_shift: 0.0,
-        t_max,
     }
 }
 
@@ -550,7 +538,8 @@ mod tests {
                 continue;
             };
             packets += 1;
-            let queries: [Query; PACKET] = std::array::from_fn(|i| unmoved(&chunk[i], 6.0));
+            let queries: [Query; PACKET] =
+                std::array::from_fn(|i| Query::unshifted(&chunk[i], 6.0));
             let mut a = OnTrianglePacket::new(&w, &queries, packet.rays());
             let mut b = OnTrianglePacket::new(&w, &queries, packet.rays());
             let (mut bound_a, mut bound_b) = ([6.0; PACKET], [6.0; PACKET]);
