@@ -200,6 +200,49 @@ mod avx2 {
         ]
     }
 
+    /// The steps of `geometry::intersect_triangle`, eight (ray, triangle)
+    /// pairs per instruction: rays `o + t·d` against triangles of corner
+    /// `v1` and edges `e1`, `e2`. Returns the lanes hit at `0 < t < limit`
+    /// (a bit mask) and every lane's `t`, `alpha`, `beta`.
+    #[inline(always)]
+    pub(super) unsafe fn moller_trumbore(
+        o: [__m256; 3],
+        d: [__m256; 3],
+        v1: [__m256; 3],
+        e1: [__m256; 3],
+        e2: [__m256; 3],
+        limit: __m256,
+    ) -> (u32, __m256, __m256, __m256) {
+        let pv = cross(d, e2);
+        let det = dot(e1, pv);
+        let zero = _mm256_setzero_ps();
+        let one = _mm256_set1_ps(1.0);
+        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
+        // det != 0 and finite (NaN fails both ordered compares).
+        let mut ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
+        );
+        let inv = _mm256_div_ps(one, det);
+        let s = sub(o, v1);
+        let alpha = _mm256_mul_ps(dot(s, pv), inv);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
+        let q = cross(s, e1);
+        let beta = _mm256_mul_ps(dot(d, q), inv);
+        // Rejected when beta < 0 or alpha + beta > 1 (a NaN beta is not
+        // rejected here, as in the scalar test).
+        let reject = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
+        );
+        ok = _mm256_andnot_ps(reject, ok);
+        let t = _mm256_mul_ps(dot(e2, q), inv);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, limit));
+        (_mm256_movemask_ps(ok) as u32, t, alpha, beta)
+    }
+
     /// The ray's origin and inverse direction splatted across lanes.
     #[derive(Clone, Copy)]
     pub struct AvxRay {
@@ -262,35 +305,8 @@ mod avx2 {
                 let v1 = corner(0);
                 let e1 = sub(corner(1), v1);
                 let e2 = sub(corner(2), v1);
-                let d = splat(d);
-                let pv = cross(d, e2);
-                let det = dot(e1, pv);
-                let zero = _mm256_setzero_ps();
-                let one = _mm256_set1_ps(1.0);
-                let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
-                // det != 0 and finite (NaN fails both ordered compares).
-                let mut ok = _mm256_and_ps(
-                    _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
-                    _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
-                );
-                let inv = _mm256_div_ps(one, det);
-                let s = sub(splat(o), v1);
-                let alpha = _mm256_mul_ps(dot(s, pv), inv);
-                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
-                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
-                let q = cross(s, e1);
-                let beta = _mm256_mul_ps(dot(d, q), inv);
-                // Rejected when beta < 0 or alpha + beta > 1 (a NaN beta
-                // is not rejected here, as in the scalar test).
-                let reject = _mm256_or_ps(
-                    _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
-                );
-                ok = _mm256_andnot_ps(reject, ok);
-                let t = _mm256_mul_ps(dot(e2, q), inv);
-                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
-                ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(t_max)));
-                let mask = _mm256_movemask_ps(ok) as u32;
+                let limit = _mm256_set1_ps(t_max);
+                let (mask, t, alpha, beta) = moller_trumbore(splat(o), splat(d), v1, e1, e2, limit);
                 if mask != 0 {
                     _mm256_storeu_ps(out.t.as_mut_ptr(), t);
                     _mm256_storeu_ps(out.alpha.as_mut_ptr(), alpha);
@@ -367,7 +383,7 @@ impl RayLanesKernel for Portable {
 
 #[cfg(target_arch = "x86_64")]
 mod ray_lanes {
-    use super::avx2::{cross, dot, splat, sub};
+    use super::avx2::{moller_trumbore, splat};
     use super::{Avx2, RayHits16, RayLanesKernel, Rays16, LANES, RAYS};
     use glam::Vec3;
     use std::arch::x86_64::*;
@@ -416,33 +432,8 @@ mod ray_lanes {
     ) -> u32 {
         let d = load3_8(&rays.d, at);
         let o = load3_8(&rays.o, at);
-        let (e1, e2) = (splat(e1), splat(e2));
-        let pv = cross(d, e2);
-        let det = dot(e1, pv);
-        let zero = _mm256_setzero_ps();
-        let one = _mm256_set1_ps(1.0);
-        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
-        let mut ok = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
-        );
-        let inv = _mm256_div_ps(one, det);
-        let s = sub(o, splat(v1));
-        let alpha = _mm256_mul_ps(dot(s, pv), inv);
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(alpha, zero));
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(alpha, one));
-        let q = cross(s, e1);
-        let beta = _mm256_mul_ps(dot(d, q), inv);
-        let reject = _mm256_or_ps(
-            _mm256_cmp_ps::<_CMP_LT_OQ>(beta, zero),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_add_ps(alpha, beta), one),
-        );
-        ok = _mm256_andnot_ps(reject, ok);
-        let t = _mm256_mul_ps(dot(e2, q), inv);
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, zero));
         let limit = _mm256_loadu_ps(limit[at..].as_ptr());
-        ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, limit));
-        let mask = _mm256_movemask_ps(ok) as u32;
+        let (mask, t, alpha, beta) = moller_trumbore(o, d, splat(v1), splat(e1), splat(e2), limit);
         if mask != 0 {
             _mm256_storeu_ps(out.t[at..].as_mut_ptr(), t);
             _mm256_storeu_ps(out.alpha[at..].as_mut_ptr(), alpha);
