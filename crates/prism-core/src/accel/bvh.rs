@@ -350,14 +350,14 @@ fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
 /// The traversal stack, left uninitialised (zeroing a few kilobytes per ray
 /// would cost more than most traversals). It cannot overflow: each of at
 /// most `MAX_DEPTH` levels pushes at most seven entries.
-struct Stack<T: Copy> {
+pub(super) struct Stack<T: Copy> {
     items: [MaybeUninit<T>; STACK],
     len: usize,
 }
 
 impl<T: Copy> Stack<T> {
     #[inline(always)]
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         Stack {
             items: [const { MaybeUninit::uninit() }; STACK],
             len: 0,
@@ -365,7 +365,7 @@ impl<T: Copy> Stack<T> {
     }
 
     #[inline(always)]
-    fn push(&mut self, v: T) {
+    pub(super) fn push(&mut self, v: T) {
         if let Some(slot) = self.items.get_mut(self.len) {
             slot.write(v);
             self.len += 1;
@@ -373,7 +373,7 @@ impl<T: Copy> Stack<T> {
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<T> {
+    pub(super) fn pop(&mut self) -> Option<T> {
         if self.len == 0 {
             return None;
         }

@@ -15,17 +15,12 @@
 //! traversal shows it; the visitor keeps the closest hit, so the answer is
 //! the single ray's (the world handles order-dependent exact ties).
 
-use super::build::MAX_DEPTH;
-use super::bvh::{leaf_of, Bvh};
+use super::bvh::{leaf_of, Bvh, Stack};
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
-use std::mem::MaybeUninit;
 
 /// Rays in a packet.
 pub const PACKET: usize = 16;
-
-/// Each level of the traversal pushes at most seven children.
-const STACK: usize = (LANES - 1) * MAX_DEPTH + 1;
 
 /// Up to sixteen rays prepared for the packet traversal: per-ray origins and
 /// inverse directions (structure of arrays, for the per-ray leaf-box test)
@@ -330,7 +325,7 @@ impl Bvh {
         // Where the box of `at` is; `None` for a root leaf (no box to test).
         let mut at_box: Option<(u32, u32)> = None;
         let mut widest = packet.widest(bound);
-        let mut stack = Stack::new();
+        let mut stack = Stack::<Waiting>::new();
         loop {
             if let Some((start, count)) = leaf_of(at) {
                 let rays = match at_box {
@@ -408,40 +403,6 @@ fn sort_far_to_near(items: &mut [(u32, f32)]) {
             j -= 1;
         }
         items[j] = h;
-    }
-}
-
-/// The shared stack, left uninitialised (zeroing ~11 kB per packet would
-/// cost more than many traversals). It cannot overflow: each of at most
-/// `MAX_DEPTH` levels pushes at most seven entries (a push beyond would be
-/// dropped, never written out of bounds).
-struct Stack {
-    items: [MaybeUninit<Waiting>; STACK],
-    len: usize,
-}
-
-impl Stack {
-    #[inline(always)]
-    fn new() -> Stack {
-        Stack {
-            items: [const { MaybeUninit::uninit() }; STACK],
-            len: 0,
-        }
-    }
-
-    #[inline(always)]
-    fn push(&mut self, w: Waiting) {
-        if let Some(slot) = self.items.get_mut(self.len) {
-            slot.write(w);
-            self.len += 1;
-        }
-    }
-
-    #[inline(always)]
-    fn pop(&mut self) -> Option<Waiting> {
-        self.len = self.len.checked_sub(1)?;
-        // SAFETY: every slot below the old `len` was written by `push`.
-        Some(unsafe { self.items[self.len].assume_init() })
     }
 }
 
