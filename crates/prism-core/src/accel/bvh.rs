@@ -335,7 +335,7 @@ impl Bvh {
 
 /// Insertion sort by entry distance, descending (at most eight entries).
 #[inline(always)]
-fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
+pub(super) fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
     for i in 1..hits.len() {
         let h = hits[i];
         let mut j = i;

@@ -16,6 +16,8 @@ mod bvh;
 mod packet;
 pub(crate) mod pages;
 pub mod simd;
+#[cfg(test)]
+mod test_rng;
 
 pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 pub use packet::{Packet, PacketVisitor, PACKET};

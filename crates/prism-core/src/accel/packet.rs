@@ -15,7 +15,7 @@
 //! traversal shows it; the visitor keeps the closest hit, so the answer is
 //! the single ray's (the world handles order-dependent exact ties).
 
-use super::bvh::{leaf_of, Bvh, Stack};
+use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
 
@@ -392,40 +392,11 @@ impl Bvh {
     }
 }
 
-/// Insertion sort by entry distance, descending (at most seven entries).
-#[inline(always)]
-fn sort_far_to_near(items: &mut [(u32, f32)]) {
-    for i in 1..items.len() {
-        let h = items[i];
-        let mut j = i;
-        while j > 0 && items[j - 1].1 < h.1 {
-            items[j] = items[j - 1];
-            j -= 1;
-        }
-        items[j] = h;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::accel::simd::{Kernel, RayBoxes};
-
-    /// xorshift: deterministic test numbers in `[lo, hi)`.
-    struct Rng(u64);
-
-    impl Rng {
-        fn f(&mut self, lo: f32, hi: f32) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            lo + (hi - lo) * ((self.0 >> 40) as f32 / (1u64 << 24) as f32)
-        }
-
-        fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
-            Vec3::new(self.f(lo, hi), self.f(lo, hi), self.f(lo, hi))
-        }
-    }
+    use crate::accel::test_rng::Rng;
 
     #[test]
     fn packets_refuse_mixed_signs_zero_components_and_empty_masks() {

@@ -470,37 +470,7 @@ pub fn has_avx2() -> bool {
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-
-    /// xorshift: deterministic test numbers.
-    struct Rng(u64);
-
-    impl Rng {
-        fn f(&mut self, lo: f32, hi: f32) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            lo + (hi - lo) * ((self.0 >> 40) as f32 / (1u64 << 24) as f32)
-        }
-
-        /// Mostly ordinary values, sometimes exact zeros, shared values
-        /// and infinities, the cases where rounding and NaN rules differ.
-        fn tricky(&mut self, lo: f32, hi: f32) -> f32 {
-            match (self.f(0.0, 1.0) * 10.0) as u32 {
-                0 => 0.0,
-                1 => 1.0,
-                2 => -1.0,
-                _ => self.f(lo, hi),
-            }
-        }
-
-        fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
-            Vec3::new(
-                self.tricky(lo, hi),
-                self.tricky(lo, hi),
-                self.tricky(lo, hi),
-            )
-        }
-    }
+    use crate::accel::test_rng::Rng;
 
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx_boxes(b: &Boxes8, r: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -520,8 +490,8 @@ mod tests {
         let mut rng = Rng(0x9E3779B97F4A7C15);
         let (mut box_hits, mut tri_hits) = (0, 0);
         for _ in 0..20000 {
-            let o = rng.vec(-3.0, 3.0);
-            let d = rng.vec(-1.0, 1.0);
+            let o = rng.tricky_vec(-3.0, 3.0);
+            let d = rng.tricky_vec(-1.0, 1.0);
             let t_max = if rng.f(0.0, 1.0) < 0.5 {
                 f32::INFINITY
             } else {
@@ -534,7 +504,7 @@ mod tests {
                 c: [[0.0; LANES]; 9],
             };
             for lane in 0..LANES {
-                let (a, b) = (rng.vec(-2.0, 2.0), rng.vec(-2.0, 2.0));
+                let (a, b) = (rng.tricky_vec(-2.0, 2.0), rng.tricky_vec(-2.0, 2.0));
                 for axis in 0..3 {
                     boxes.b[2 * axis][lane] = a[axis].min(b[axis]);
                     boxes.b[2 * axis + 1][lane] = a[axis].max(b[axis]);
@@ -588,11 +558,11 @@ mod tests {
         for round in 0..20000 {
             let mut rays = Rays16::default();
             let mut limit = [0.0; RAYS];
-            let (o, d) = (rng.vec(-3.0, 3.0), rng.vec(-1.0, 1.0));
+            let (o, d) = (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0));
             for (r, limit) in limit.iter_mut().enumerate() {
                 // Coherent packets mostly, unrelated rays sometimes.
                 let (o, d) = if round % 4 == 0 {
-                    (rng.vec(-3.0, 3.0), rng.vec(-1.0, 1.0))
+                    (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0))
                 } else {
                     (o, d + Vec3::new(rng.f(-0.2, 0.2), rng.f(-0.2, 0.2), 0.0))
                 };
@@ -606,7 +576,7 @@ mod tests {
                     rng.f(0.0, 5.0)
                 };
             }
-            let tri = [0, 1, 2].map(|_| rng.vec(-2.0, 2.0));
+            let tri = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
             // Both halves, one half, scattered rays.
             let test = match round % 3 {
                 0 => 0xFFFF,

@@ -35,6 +35,18 @@ pub struct TriHit {
     pub beta: f32,
 }
 
+impl TriHit {
+    /// Lane `i` of a SIMD kernel's output arrays.
+    #[inline(always)]
+    pub fn from_lanes(t: &[f32], alpha: &[f32], beta: &[f32], i: usize) -> TriHit {
+        TriHit {
+            t: t[i],
+            alpha: alpha[i],
+            beta: beta[i],
+        }
+    }
+}
+
 /// Möller–Trumbore: the hit of the ray `o + t·d` with `v1 v2 v3` for
 /// `0 < t < t_max`. Edges and vertices count as inside.
 #[inline]

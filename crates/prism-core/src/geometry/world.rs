@@ -414,11 +414,7 @@ impl World {
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            let hit = TriHit {
-                t: lanes.t[i],
-                alpha: lanes.alpha[i],
-                beta: lanes.beta[i],
-            };
+            let hit = TriHit::from_lanes(&lanes.t, &lanes.alpha, &lanes.beta, i);
             let tri = s + i;
             best.offer(hit.t, Found::Triangle(tri as u32, hit), self);
         }

@@ -227,11 +227,7 @@ impl<'a> OnTrianglePacket<'a> {
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
-                let hit = TriHit {
-                    t: lanes.t[i],
-                    alpha: lanes.alpha[i],
-                    beta: lanes.beta[i],
-                };
+                let hit = TriHit::from_lanes(&lanes.t, &lanes.alpha, &lanes.beta, i);
                 self.offer(r, first + i, hit);
             }
             bound[r] = self.best[r].t;
@@ -262,11 +258,7 @@ impl<'a> OnTrianglePacket<'a> {
             while mask != 0 {
                 let r = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
-                let hit = TriHit {
-                    t: hits.t[r],
-                    alpha: hits.alpha[r],
-                    beta: hits.beta[r],
-                };
+                let hit = TriHit::from_lanes(&hits.t, &hits.alpha, &hits.beta, r);
                 self.offer(r, first + i, hit);
             }
         }
