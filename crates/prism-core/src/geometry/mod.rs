@@ -13,6 +13,7 @@
 //! * `world`: the queries, through `crate::accel::Bvh`.
 
 mod aabb;
+mod ball_lanes;
 mod boxes;
 mod cone;
 mod csg;

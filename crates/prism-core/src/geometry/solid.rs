@@ -146,6 +146,7 @@ pub struct Hull {
 }
 
 #[derive(Clone, Copy, Debug)]
+#[repr(C)]
 pub struct Ball {
     pub center: DVec3,
     pub radius: f64,

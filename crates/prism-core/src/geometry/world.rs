@@ -1,10 +1,11 @@
 //! The scene flattened for rendering: every shape in world space (or with
 //! its object-to-world matrix), behind one acceleration structure.
 
+use super::ball_lanes::{BallLanes, BallLine, BALL_LANES};
 use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
-use super::solid::{Axis, Ball, Crossing, SolidKind, WorldSurface};
+use super::solid::{Axis, Crossing, SolidKind, WorldSurface};
 use super::triangle::{intersect as intersect_triangle, PackedTriangles, TriHit};
 use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
@@ -152,8 +153,9 @@ pub struct World {
     /// `shape_bvh`'s leaf order: indices into `shapes`.
     shape_order: Vec<u32>,
     /// The shapes' hulls (see `Hull`) in the same order, packed so that
-    /// rejecting a shape touches 32 or 64 bytes instead of the shape.
-    shape_balls: Vec<Ball>,
+    /// rejecting a shape touches 32 or 64 bytes instead of the shape, and
+    /// the balls of a leaf are tested four at a time.
+    shape_balls: BallLanes,
     shape_axes: Vec<Axis>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
@@ -209,10 +211,11 @@ impl World {
         let mut world = World {
             tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
-            shape_balls: shape_order
-                .iter()
-                .map(|&i| flat.shapes[i as usize].body.hull().ball)
-                .collect(),
+            shape_balls: BallLanes::new(
+                shape_order
+                    .iter()
+                    .map(|&i| flat.shapes[i as usize].body.hull().ball),
+            ),
             shape_axes: shape_order
                 .iter()
                 .map(|&i| flat.shapes[i as usize].body.hull().axis)
@@ -323,7 +326,7 @@ impl World {
                 .map(|s| s.body.memory_bytes())
                 .sum::<usize>()
             + self.shape_order.capacity() * 4
-            + self.shape_balls.capacity() * std::mem::size_of::<Ball>()
+            + self.shape_balls.memory_bytes()
             + self.shape_axes.capacity() * std::mem::size_of::<Axis>()
             + self.transmission.capacity() * 12
             + self.textured.capacity()
@@ -713,8 +716,8 @@ struct Search<'a> {
     /// The primitive whose crossing ended a transmittance query (see
     /// `TRIANGLE_OCCLUDER`).
     occluder: u32,
-    /// `1 / d·d` of the f64 direction, for `Ball::may_cross`.
-    inv_dd: f64,
+    /// The f64 line, for the shapes' ball tests.
+    line: BallLine,
 }
 
 impl<'a> Search<'a> {
@@ -727,7 +730,7 @@ impl<'a> Search<'a> {
             cutoff,
             done: None,
             occluder: u32::MAX,
-            inv_dd: 1.0 / q.d64.length_squared(),
+            line: BallLine::new(q.o64, q.d64),
         }
     }
 }
@@ -769,26 +772,75 @@ impl Visitor for OnTriangles<'_, '_> {
 struct OnShapes<'s, 'a>(&'s mut Search<'a>);
 
 impl OnShapes<'_, '_> {
-    /// Whether the line may cross the shape at leaf position `j` on
-    /// `(0, limit)`; when not, the shape surely has no crossing there and
-    /// is not looked at.
+    /// Bit `k` set when the line may cross the shape at leaf position
+    /// `first + k` (`k < n ≤ BALL_LANES`) on `(0, limit)`; the others surely
+    /// have no crossing there and are not looked at.
     #[inline(always)]
-    fn may_cross(&self, j: usize, limit: f64) -> bool {
+    fn candidates(&self, first: usize, n: usize, limit: f64) -> u32 {
         let s = &*self.0;
-        let (o, d) = (s.q.o64, s.q.d64);
-        let ball = &s.world.shape_balls[j];
-        ball.may_cross(o, d, s.inv_dd, 0.0, limit)
-            && s.world.shape_axes[j].may_cross(ball.center - o, d)
+        let balls = &s.world.shape_balls;
+        let mut mask = balls.may_cross(first, n, &s.line, 0.0, limit);
+        let mut left = mask;
+        while left != 0 {
+            let k = left.trailing_zeros() as usize;
+            left &= left - 1;
+            let j = first + k;
+            let w = balls.ball(j).center - s.line.o();
+            if !s.world.shape_axes[j].may_cross(w, s.line.d()) {
+                mask &= !(1 << k);
+            }
+        }
+        mask
+    }
+
+    /// The leaf's positions in runs of up to `BALL_LANES`.
+    #[inline(always)]
+    fn runs(start: u32, count: u32) -> impl Iterator<Item = (usize, usize)> {
+        let (start, end) = (start as usize, (start + count) as usize);
+        (start..end)
+            .step_by(BALL_LANES)
+            .map(move |first| (first, (end - first).min(BALL_LANES)))
+    }
+
+    /// Offers the crossings of the leaf's shapes that the ball tests keep.
+    #[inline(always)]
+    fn closest_in(&self, first: usize, n: usize, best: &mut Closest) {
+        let s = &*self.0;
+        let mut mask = self.candidates(first, n, best.limit(s.q.t_max) as f64);
+        while mask != 0 {
+            let j = first + mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            s.world.test_shape(s.world.shape_order[j], s.q, best);
+        }
+    }
+
+    /// Attenuates `shade` by the leaf's shapes the ball tests keep; the
+    /// shape that ends the query, with the answer, when one does.
+    #[inline(always)]
+    fn attenuate_in(&self, first: usize, n: usize, shade: &mut Color) -> Option<(u32, Color)> {
+        let s = &*self.0;
+        let mut mask = self.candidates(first, n, s.q.t_max as f64);
+        while mask != 0 {
+            let j = first + mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let i = s.world.shape_order[j];
+            if let Some(done) = s.world.attenuate_shape(i, s.q, s.cutoff, shade) {
+                return Some((i, done));
+            }
+        }
+        None
     }
 }
 
 impl Visitor for OnShapes<'_, '_> {
     fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
-        let s = &*self.0;
-        let mut best = s.best;
-        for j in start as usize..(start + count) as usize {
-            if self.may_cross(j, best.limit(s.q.t_max) as f64) {
-                s.world.test_shape(s.world.shape_order[j], s.q, &mut best);
+        let mut best = self.0.best;
+        // Most leaves hold one shape: no run to cut.
+        if count == 1 {
+            self.closest_in(start as usize, 1, &mut best);
+        } else {
+            for (first, n) in Self::runs(start, count) {
+                self.closest_in(first, n, &mut best);
             }
         }
         self.0.best = best;
@@ -796,21 +848,23 @@ impl Visitor for OnShapes<'_, '_> {
     }
 
     fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
-        let s = &*self.0;
-        let mut shade = s.shade;
-        for j in start as usize..(start + count) as usize {
-            if !self.may_cross(j, s.q.t_max as f64) {
-                continue;
-            }
-            let i = s.world.shape_order[j];
-            if let Some(done) = s.world.attenuate_shape(i, s.q, s.cutoff, &mut shade) {
+        let mut shade = self.0.shade;
+        let done = if count == 1 {
+            self.attenuate_in(start as usize, 1, &mut shade)
+        } else {
+            Self::runs(start, count).find_map(|(first, n)| self.attenuate_in(first, n, &mut shade))
+        };
+        match done {
+            Some((i, done)) => {
                 self.0.done = Some(done);
                 self.0.occluder = i;
-                return true;
+                true
+            }
+            None => {
+                self.0.shade = shade;
+                false
             }
         }
-        self.0.shade = shade;
-        false
     }
 }
 
