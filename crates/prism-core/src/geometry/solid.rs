@@ -508,6 +508,9 @@ impl Solid {
     /// The world-space surface point of crossing `c` of the line `o + t·d`;
     /// its texture coordinate only `with_uv` (zero otherwise).
     pub fn surface(&self, o: DVec3, d: DVec3, c: Crossing, with_uv: bool) -> WorldSurface {
+        if let (Placement::Round { center, inv_radius }, false) = (&self.placement, with_uv) {
+            return self.round_surface(*center, 1.0 / inv_radius, o + c.t * d);
+        }
         let oc = self.to_object.transform_point3(o);
         let dc = self.to_object.transform_vector3(d);
         let approx = oc + c.t * dc;
@@ -526,6 +529,23 @@ impl Solid {
             p: p.as_vec3(),
             ng: ng.as_vec3(),
             uv: local.uv,
+            p_error: rounded_point_error(p, self.size),
+        }
+    }
+}
+
+impl Solid {
+    /// `surface` of a similarity sphere without its texture coordinate:
+    /// the rotation of its matrix does not move any point of it, so the
+    /// point is re-projected in world space and the normal is the unit
+    /// radius through it (the matrices' dozens of products are skipped).
+    fn round_surface(&self, center: DVec3, radius: f64, approx: DVec3) -> WorldSurface {
+        let n = (approx - center).normalize_or(DVec3::Y);
+        let p = center + radius * n;
+        WorldSurface {
+            p: p.as_vec3(),
+            ng: n.as_vec3(),
+            uv: Vec2::ZERO,
             p_error: rounded_point_error(p, self.size),
         }
     }

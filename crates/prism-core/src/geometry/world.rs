@@ -167,6 +167,9 @@ pub struct World {
     /// skip their texture coordinate's trigonometry).
     textured: Vec<bool>,
     bounds: Aabb,
+    /// The length of `bounds`' diagonal in f32, infinite when the bounds
+    /// are empty or not finite (`starts_near` then fails for every ray).
+    near_diag: f32,
     objects: u32,
     degenerate_shapes: usize,
 }
@@ -231,6 +234,11 @@ impl World {
                 .map(|m| m.texture.is_some())
                 .collect(),
             bounds,
+            near_diag: if bounds.is_empty() {
+                f32::INFINITY
+            } else {
+                (bounds.max - bounds.min).length()
+            },
             objects: flat.objects,
             degenerate_shapes: flat.degenerate_shapes,
         };
@@ -392,11 +400,7 @@ impl World {
     /// directions fail the test and take the exact path.
     #[inline(always)]
     fn starts_near(&self, ray: &Ray) -> bool {
-        if self.bounds.is_empty() {
-            return false;
-        }
-        let (lo, hi, o) = (self.bounds.min, self.bounds.max, ray.origin);
-        let diag = (hi - lo).length();
+        let (lo, hi, o, diag) = (self.bounds.min, self.bounds.max, ray.origin, self.near_diag);
         let dist = (lo - o).max(o - hi).max(Vec3::ZERO);
         diag < f32::INFINITY && o.is_finite() && dist.cmple(diag * ray.dir.abs()).all()
     }
@@ -513,11 +517,14 @@ impl World {
         let q = self.prepare(ray, t_max);
         let mut search = Search::new(self, &q, 0.0);
         let shifted = Ray::new(q.o, q.d);
-        self.tri_bvh
-            .closest(&shifted, q.t_max, &mut OnTriangles(&mut search));
-        let bound = search.best.t;
+        // The shapes first: the answer does not depend on the order, and
+        // the few large shapes of a mixed scene (glass balls over a terrain)
+        // often give a close bound that culls most of the triangle tree.
         self.shape_bvh
-            .closest(&shifted, bound, &mut OnShapes(&mut search));
+            .closest(&shifted, q.t_max, &mut OnShapes(&mut search));
+        let bound = search.best.t;
+        self.tri_bvh
+            .closest(&shifted, bound, &mut OnTriangles(&mut search));
         self.finish(&q, &search.best)
     }
 
