@@ -177,6 +177,10 @@ impl BallLine {
         self.d
     }
 
+    pub fn inv_dd(&self) -> f64 {
+        self.inv_dd
+    }
+
     #[cfg(test)]
     fn portable(o: DVec3, d: DVec3) -> BallLine {
         BallLine {

@@ -369,6 +369,11 @@ impl Solid {
         self.hull
     }
 
+    /// A sphere under a similarity: its ball is the sphere itself.
+    pub fn is_round_sphere(&self) -> bool {
+        matches!(self.placement, Placement::Round { .. })
+    }
+
     pub fn is_closed(&self) -> bool {
         match &self.kind {
             SolidKind::Cone(f) => f.capped,

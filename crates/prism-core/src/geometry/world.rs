@@ -144,6 +144,31 @@ const SHAPE_LEAVES: LeafCost = LeafCost {
     block_cost: 1.0,
 };
 
+/// Spheres four at a time: their balls, tested four to a pass, are exact,
+/// so a leaf of four spheres costs about two node visits before the
+/// crossings of the spheres actually met.
+const SPHERE_LEAVES: LeafCost = LeafCost {
+    block: BALL_LANES,
+    block_cost: 2.0,
+};
+
+/// `SPHERE_LEAVES` when nearly all shapes are spheres (measured on SPD
+/// balls, shells and mount: 4-7 % fewer instructions per frame); leaves of
+/// one otherwise, where cylinders' and polygons' looser balls let too
+/// many shapes of a shared leaf through (rings, lattice, tree and gears
+/// measured 5-11 % slower with leaves of four).
+fn shape_leaves(shapes: &[Analytic]) -> LeafCost {
+    let spheres = shapes
+        .iter()
+        .filter(|s| matches!(&s.body, Body::Solid(solid) if solid.is_round_sphere()))
+        .count();
+    if spheres * 10 >= shapes.len() * 9 {
+        SPHERE_LEAVES
+    } else {
+        SHAPE_LEAVES
+    }
+}
+
 pub struct World {
     /// Triangles in the leaf order of `tri_bvh`.
     tris: PackedTriangles,
@@ -210,7 +235,7 @@ impl World {
         let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
         let leaves = tri_bvh.renumber_leaves();
         drop(tri_bounds);
-        let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, SHAPE_LEAVES);
+        let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, shape_leaves(&flat.shapes));
         let mut world = World {
             tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
@@ -800,6 +825,15 @@ impl OnShapes<'_, '_> {
         mask
     }
 
+    /// `candidates` of a leaf of one shape, without the lanes.
+    #[inline(always)]
+    fn may_cross(&self, j: usize, limit: f64) -> bool {
+        let s = &*self.0;
+        let ball = s.world.shape_balls.ball(j);
+        ball.may_cross(s.line.o(), s.line.d(), s.line.inv_dd(), 0.0, limit)
+            && s.world.shape_axes[j].may_cross(ball.center - s.line.o(), s.line.d())
+    }
+
     /// The leaf's positions in runs of up to `BALL_LANES`.
     #[inline(always)]
     fn runs(start: u32, count: u32) -> impl Iterator<Item = (usize, usize)> {
@@ -842,9 +876,12 @@ impl OnShapes<'_, '_> {
 impl Visitor for OnShapes<'_, '_> {
     fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
         let mut best = self.0.best;
-        // Most leaves hold one shape: no run to cut.
+        // Most leaves hold one shape: no lanes to fill.
         if count == 1 {
-            self.closest_in(start as usize, 1, &mut best);
+            let (s, j) = (&*self.0, start as usize);
+            if self.may_cross(j, best.limit(s.q.t_max) as f64) {
+                s.world.test_shape(s.world.shape_order[j], s.q, &mut best);
+            }
         } else {
             for (first, n) in Self::runs(start, count) {
                 self.closest_in(first, n, &mut best);
@@ -857,7 +894,14 @@ impl Visitor for OnShapes<'_, '_> {
     fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool {
         let mut shade = self.0.shade;
         let done = if count == 1 {
-            self.attenuate_in(start as usize, 1, &mut shade)
+            let (s, j) = (&*self.0, start as usize);
+            if !self.may_cross(j, s.q.t_max as f64) {
+                return false;
+            }
+            let i = s.world.shape_order[j];
+            s.world
+                .attenuate_shape(i, s.q, s.cutoff, &mut shade)
+                .map(|done| (i, done))
         } else {
             Self::runs(start, count).find_map(|(first, n)| self.attenuate_in(first, n, &mut shade))
         };
@@ -1060,5 +1104,83 @@ mod hint_tests {
         let w = World::build(&s, 0.0).unwrap();
         // The triangle's block pads with material 0 (opaque): 0.5³.
         assert_eq!(w.least_transmittance, 0.125);
+    }
+}
+
+#[cfg(test)]
+mod sphere_leaf_tests {
+    use super::*;
+    use crate::geometry::world_tests::{group, scene_with, sphere, Rng};
+    use crate::scene::Node;
+    use glam::DMat4;
+
+    /// Overlapping spheres under rotations and uniform scales (still
+    /// spheres), half of them glass, and one ellipsoid.
+    fn sphere_world(seed: u64, count: usize) -> World {
+        let mut rng = Rng::new(seed);
+        let mut s = scene_with(vec![]);
+        s.materials[1].transmission = Color::new(0.5, 0.5, 0.25);
+        let mut nodes: Vec<Node> = (0..count)
+            .map(|i| {
+                let m = DMat4::from_scale_rotation_translation(
+                    DVec3::splat(rng.range(0.5, 2.0)),
+                    glam::DQuat::from_axis_angle(rng.unit(), rng.range(0.0, 6.0)),
+                    rng.vec(-4.0, 4.0),
+                );
+                let ball = sphere(rng.vec(-1.0, 1.0), rng.range(0.2, 1.2), (i % 2) as u32);
+                group(m, vec![ball])
+            })
+            .collect();
+        let squash = DMat4::from_scale(DVec3::new(1.0, 0.3, 2.0));
+        nodes.push(group(squash, vec![sphere(DVec3::ZERO, 1.0, 0)]));
+        s.root = Node::group(nodes);
+        World::build(&s, 0.0).unwrap()
+    }
+
+    #[test]
+    fn worlds_of_spheres_get_leaves_of_four_and_mixed_worlds_leaves_of_one() {
+        let spheres = sphere_world(3, 40);
+        assert_eq!(shape_leaves(&spheres.shapes).block, BALL_LANES);
+        let leaves = spheres.shape_bvh.clone().renumber_leaves();
+        assert!(
+            leaves.iter().any(|&(_, n)| n > 1),
+            "some leaves share: {leaves:?}"
+        );
+        // Spheres below nine in ten of the shapes: one per leaf.
+        assert_eq!(shape_leaves(&sphere_world(3, 8).shapes).block, 1);
+    }
+
+    #[test]
+    fn leaves_of_four_spheres_give_the_brute_force_answers() {
+        let w = sphere_world(11, 60);
+        let mut rng = Rng::new(5);
+        let (mut hits, mut partial) = (0, 0);
+        for _ in 0..4000 {
+            let o = rng.vec(-9.0, 9.0);
+            let d = (rng.vec(-4.0, 4.0) - o).normalize();
+            let r = Ray::new(o.as_vec3(), d.as_vec3());
+            let t_max = if rng.next() < 0.3 {
+                rng.range(1.0, 12.0) as f32
+            } else {
+                f32::INFINITY
+            };
+            let fast = w.intersect(&r, t_max);
+            assert_eq!(fast, w.intersect_brute_force(&r, t_max), "ray {r:?}");
+            assert_eq!(fast, w.intersect_portable(&r, t_max), "portable ray {r:?}");
+            hits += fast.is_some() as usize;
+            let seg = rng.range(2.0, 20.0) as f32;
+            let shade = w.transmittance(&r, seg, 0.0);
+            let slow = w.transmittance_brute_force(&r, seg, 0.0);
+            assert!(
+                (shade - slow).abs().max_element() <= 1e-6,
+                "{shade} vs {slow}"
+            );
+            assert_eq!(shade, w.transmittance_portable(&r, seg, 0.0));
+            partial += (shade != Color::ZERO && shade != Color::ONE) as usize;
+        }
+        assert!(
+            hits > 1000 && partial > 100,
+            "hits {hits}, partial {partial}"
+        );
     }
 }
