@@ -184,6 +184,18 @@ pub fn run<R: Sync, W: Send + Sync>(
     run_sets(args, peer, &sets, build)
 }
 
+/// Seconds the calling thread has run on a CPU (Linux's
+/// `/proc/thread-self/schedstat`), or `None` where that is not available.
+/// `run_sets` reads it on the pool's worker that runs the trace: at one
+/// thread that is all of the trace's work, so `cpu_s` leaves out the time
+/// other processes on the shared machine held the core (at two threads or
+/// more it covers that one worker only).
+fn thread_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = stat.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 /// Builds the acceleration structure (`build`, timed up to three times) and
 /// casts every ray set `args.repeats` times on a pool of each thread count
 /// of `args` (chunks of 4096 rays, a multiple of any packet size), printing
@@ -214,23 +226,25 @@ pub fn run_sets<R: Sync, W: Send + Sync>(
             let wanted = |s: &&RaySet<R, W>| args.sets.is_empty() || args.sets.iter().any(|n| n == s.name);
             for set in sets.iter().filter(wanted) {
                 let (name, rays) = (set.name, set.rays);
-                let mut times = Vec::new();
+                let (mut times, mut cpu) = (Vec::new(), Vec::new());
                 let mut result = (0usize, 0.0f64);
                 for _ in 0..args.repeats {
-                    let t0 = Instant::now();
+                    let (t0, c0) = (Instant::now(), thread_cpu_s());
                     result = rays
                         .par_chunks(4096)
                         .map(|chunk| (set.cast)(&world, chunk))
                         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
                     times.push(t0.elapsed().as_secs_f64());
+                    cpu.push(thread_cpu_s().zip(c0).map_or(f64::NAN, |(c1, c0)| c1 - c0));
                 }
                 let t = median(times);
                 println!(
-                    "{{\"peer\":\"{peer}\",\"mesh\":\"{}\",\"rays\":\"{name}\",\"threads\":{threads},\"n\":{},\"build_s\":{:.4},\"trace_s\":{:.4},\"mrays\":{:.2},\"hits\":{},\"tsum\":{:.4}}}",
+                    "{{\"peer\":\"{peer}\",\"mesh\":\"{}\",\"rays\":\"{name}\",\"threads\":{threads},\"n\":{},\"build_s\":{:.4},\"trace_s\":{:.4},\"cpu_s\":{:.4},\"mrays\":{:.2},\"hits\":{},\"tsum\":{:.4}}}",
                     args.mesh.display(),
                     rays.len(),
                     median(builds.clone()),
                     t,
+                    median(cpu),
                     rays.len() as f64 / t / 1e6,
                     result.0,
                     result.1

@@ -4,10 +4,14 @@
 //! rays and seeded incoherent rays) through prism's world/BVH and prints one
 //! JSON line per (ray set, thread count): build time, median trace time,
 //! Mrays/s, hit count and the sum of hit distances, to compare with the
-//! Embree benchmark's figures in the same run. A third set,
-//! `primary_packets`, casts the primary rays in 4×4 pixel tiles through
-//! `World::intersect_packet` (sixteen rays a packet), as Embree's
-//! `rtcIntersect16` coherent packets do.
+//! Embree benchmark's figures in the same run. `primary` and `incoherent`
+//! time `World::closest_hit` (distance, primitive, barycentrics: what
+//! Embree's `rtcIntersect1` returns); `primary_full` and `incoherent_full`
+//! time `World::intersect`, which also builds the renderer's hit record
+//! (point, interpolated normal, texture coordinate, error bound, material).
+//! `primary_packets` casts the primary rays in 4×4 pixel tiles through
+//! `World::intersect_packet` (sixteen rays a packet, full hit records), as
+//! Embree's `rtcIntersect16` coherent packets do.
 
 use glam::Vec3;
 use prism_bench::{
@@ -45,7 +49,10 @@ fn main() {
         .into_iter()
         .map(|i| primary[i])
         .collect();
-    let single = |w: &World, rays: &[Ray]| {
+    let lean = |w: &World, rays: &[Ray]| {
+        per_ray(w, rays, |w, r| w.closest_hit(r, f32::INFINITY).map(|h| h.t))
+    };
+    let full = |w: &World, rays: &[Ray]| {
         per_ray(w, rays, |w, r| w.intersect(r, f32::INFINITY).map(|h| h.t))
     };
     let packets = |w: &World, rays: &[Ray]| {
@@ -64,12 +71,22 @@ fn main() {
         RaySet {
             name: "primary",
             rays: &primary,
-            cast: &single,
+            cast: &lean,
         },
         RaySet {
             name: "incoherent",
             rays: &incoherent,
-            cast: &single,
+            cast: &lean,
+        },
+        RaySet {
+            name: "primary_full",
+            rays: &primary,
+            cast: &full,
+        },
+        RaySet {
+            name: "incoherent_full",
+            rays: &incoherent,
+            cast: &full,
         },
         RaySet {
             name: "primary_packets",

@@ -32,4 +32,4 @@ pub use aabb::Aabb;
 pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
 pub use ray::Ray;
 pub(crate) use triangle::intersect as intersect_triangle;
-pub use world::{SurfaceHit, World};
+pub use world::{Hit, SurfaceHit, World};

@@ -49,6 +49,28 @@ impl SurfaceHit {
     }
 }
 
+/// A closest hit as traversal finds it (see `World::closest_hit`).
+#[derive(Clone, Copy)]
+pub struct Hit {
+    /// Ray distance.
+    pub t: f32,
+    found: Found,
+    /// Whether `World::prepare` moved the ray's origin forward.
+    shifted: bool,
+}
+
+impl Hit {
+    /// The triangle hit, as `(slot, alpha, beta)`: its number in the
+    /// world's packed triangles and the barycentric weights of its second
+    /// and third corners; `None` for analytic shapes.
+    pub fn triangle(&self) -> Option<(u32, f32, f32)> {
+        match self.found {
+            Found::Triangle(tri, h) => Some((tri, h.alpha, h.beta)),
+            _ => None,
+        }
+    }
+}
+
 /// The closest hit found so far during one query.
 #[derive(Clone, Copy)]
 struct Closest {
@@ -505,17 +527,58 @@ impl World {
         Some(hit)
     }
 
-    /// The closest hit with `0 < t < t_max`.
+    /// The closest hit with `0 < t < t_max`: `closest_hit` and `surface`
+    /// in one (the ray is prepared once).
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
-        let mut search = Search::new(self, &q, 0.0);
+        self.finish(&q, &self.search_closest(&q))
+    }
+
+    /// What traversal alone knows about the closest hit with `0 < t <
+    /// t_max` (distance, primitive, where on it), without building the hit
+    /// record: the like-for-like query of Embree's `rtcIntersect1`.
+    /// `surface` turns it into the `SurfaceHit` `intersect` returns.
+    #[inline]
+    pub fn closest_hit(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let q = self.prepare(ray, t_max);
+        let best = self.search_closest(&q);
+        (!matches!(best.found, Found::Nothing)).then_some(Hit {
+            t: best.t + q.t_shift,
+            found: best.found,
+            shifted: q.t_shift != 0.0,
+        })
+    }
+
+    /// The hit record of `hit`, which `closest_hit(ray, …)` returned: bit
+    /// for bit what `intersect` returns for the same query.
+    pub fn surface(&self, ray: &Ray, hit: Hit) -> Option<SurfaceHit> {
+        // `prepare` moved the origin iff it was far; with no bound on `t`
+        // the exact path moves it by the same amount again.
+        let q = if hit.shifted {
+            self.prepare_exact(ray, f32::INFINITY)
+        } else {
+            Query::unshifted(ray, f32::INFINITY)
+        };
+        // `finish` reads the distance only to return it (its own is
+        // `t - shift + shift`, which may differ in the last bit).
+        let best = Closest {
+            t: hit.t - q.t_shift,
+            found: hit.found,
+        };
+        (self.finish(&q, &best)).map(|s| SurfaceHit { t: hit.t, ..s })
+    }
+
+    /// Both BVHs' closest-hit traversals for the prepared ray `q`.
+    #[inline(always)]
+    fn search_closest(&self, q: &Query) -> Closest {
+        let mut search = Search::new(self, q, 0.0);
         let shifted = Ray::new(q.o, q.d);
         self.tri_bvh
             .closest(&shifted, q.t_max, &mut OnTriangles(&mut search));
         let bound = search.best.t;
         self.shape_bvh
             .closest(&shifted, bound, &mut OnShapes(&mut search));
-        self.finish(&q, &search.best)
+        search.best
     }
 
     /// `intersect` through the portable kernels (the AVX2 ones must agree).
@@ -999,5 +1062,96 @@ mod hint_tests {
         let w = World::build(&s, 0.0).unwrap();
         // The triangle's block pads with material 0 (opaque): 0.5³.
         assert_eq!(w.least_transmittance, 0.125);
+    }
+}
+
+#[cfg(test)]
+mod split_tests {
+    use super::*;
+    use crate::geometry::world_tests::{group, icosphere, scene_with, sphere, triangles, Rng};
+    use crate::scene::{Node, Shape};
+    use glam::DMat4;
+
+    /// An icosphere mesh beside a sphere, a capped cylinder, a torus and a
+    /// polygon under a rotation: every kind of hit `Found` can hold but CSG
+    /// (whose record the same `finish` builds).
+    fn scene() -> Scene {
+        let mut s = scene_with(vec![]);
+        let mesh = triangles(&mut s, &icosphere(DVec3::new(2.0, 0.0, 0.0), 1.5, 2), 0);
+        let shapes = vec![
+            sphere(DVec3::new(-2.0, 1.0, 0.0), 1.0, 1),
+            Node::Shape {
+                shape: Shape::Cone {
+                    base: DVec3::new(0.0, -2.0, 0.0),
+                    base_radius: 0.5,
+                    apex: DVec3::new(0.0, -2.0, 2.0),
+                    apex_radius: 0.5,
+                    capped: true,
+                },
+                material: 0,
+            },
+            Node::Shape {
+                shape: Shape::Torus {
+                    center: DVec3::new(0.0, 2.5, 0.0),
+                    axis: DVec3::Y,
+                    ring_radius: 1.0,
+                    tube_radius: 0.3,
+                },
+                material: 0,
+            },
+            Node::Shape {
+                shape: Shape::Polygon {
+                    vertices: vec![
+                        DVec3::new(-3.0, -3.0, -1.0),
+                        DVec3::new(3.0, -3.0, -1.0),
+                        DVec3::new(3.0, 3.0, -1.5),
+                    ],
+                    normals: None,
+                },
+                material: 1,
+            },
+        ];
+        let turn = DMat4::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.4);
+        s.root = Node::group(vec![mesh, group(turn, shapes)]);
+        s
+    }
+
+    #[test]
+    fn closest_hit_then_surface_is_intersect_bit_for_bit() {
+        let w = World::build(&scene(), 0.0).unwrap();
+        let mut rng = Rng::new(41);
+        let (mut triangle_hits, mut shape_hits, mut shifted) = (0, 0, 0);
+        for k in 0..20_000 {
+            // Near rays, and rays from 1e6 away that `prepare` moves.
+            let far = if k % 4 == 0 { 1e6 } else { 8.0 };
+            let o = rng.unit() * far * rng.range(0.5, 1.0);
+            let target = rng.vec(-3.0, 3.0);
+            let ray = Ray::new(o.as_vec3(), (target - o).normalize().as_vec3());
+            let t_max = if k % 3 == 0 {
+                (o.length() * rng.range(0.8, 1.2)) as f32
+            } else {
+                f32::INFINITY
+            };
+            let full = w.intersect(&ray, t_max);
+            let lean = w.closest_hit(&ray, t_max);
+            assert_eq!(lean.map(|h| h.t.to_bits()), full.map(|s| s.t.to_bits()));
+            let Some(hit) = lean else { continue };
+            assert_eq!(w.surface(&ray, hit), full, "ray {ray:?} t_max {t_max}");
+            match hit.triangle() {
+                Some((tri, alpha, beta)) => {
+                    triangle_hits += 1;
+                    assert!(alpha >= 0.0 && beta >= 0.0 && alpha + beta <= 1.0);
+                    let [v1, v2, v3] = w.tris.vertices(tri as usize);
+                    let ng = (v2 - v1).cross(v3 - v1).normalize();
+                    assert_eq!(full.unwrap().ng, ng);
+                }
+                None => shape_hits += 1,
+            }
+            shifted += hit.shifted as usize;
+        }
+        assert!(
+            triangle_hits > 2000 && shape_hits > 5000 && shifted > 1500,
+            "{triangle_hits} {shape_hits} {shifted}"
+        );
     }
 }
