@@ -106,6 +106,7 @@ impl Closest {
 
     /// Objects are looked up for exact ties only (a triangle's object
     /// index is a memory access the common case does without).
+    #[inline(always)]
     fn offer(&mut self, t: f32, found: Found, world: &World) {
         let better = match self.found {
             Found::Nothing => true,
@@ -420,15 +421,23 @@ impl World {
         diag < f32::INFINITY && o.is_finite() && dist.cmple(diag * ray.dir.abs()).all()
     }
 
-    /// Offers the hits of the first `count` triangles of block `block`.
+    /// Offers the hits of the first `count` triangles of block `block`;
+    /// `record`: whether a hit record will be built (see `Search::record`).
     #[inline(always)]
-    fn test_triangles<K: Kernel>(&self, block: u32, count: u32, q: &Query, best: &mut Closest) {
+    fn test_triangles<K: Kernel>(
+        &self,
+        block: u32,
+        count: u32,
+        q: &Query,
+        best: &mut Closest,
+        record: bool,
+    ) {
         let limit = best.limit(q.t_max);
         let mut lanes = TriLanes::default();
         let s = block as usize * LANES;
         let tris = self.tris.block(block as usize);
         let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & ((1 << count) - 1);
-        if mask != 0 {
+        if mask != 0 && record {
             // The hit record will want this block's ids: start their
             // (likely cache-missing) loads while the traversal goes on.
             self.tris.prefetch_ids(block as usize);
@@ -531,7 +540,7 @@ impl World {
     /// in one (the ray is prepared once).
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
-        self.finish(&q, &self.search_closest(&q))
+        self.finish(&q, &self.search_closest(&q, true))
     }
 
     /// What traversal alone knows about the closest hit with `0 < t <
@@ -541,7 +550,7 @@ impl World {
     #[inline]
     pub fn closest_hit(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let q = self.prepare(ray, t_max);
-        let best = self.search_closest(&q);
+        let best = self.search_closest(&q, false);
         (!matches!(best.found, Found::Nothing)).then_some(Hit {
             t: best.t + q.t_shift,
             found: best.found,
@@ -568,10 +577,14 @@ impl World {
         (self.finish(&q, &best)).map(|s| SurfaceHit { t: hit.t, ..s })
     }
 
-    /// Both BVHs' closest-hit traversals for the prepared ray `q`.
+    /// Both BVHs' closest-hit traversals for the prepared ray `q`;
+    /// `record`: whether the caller builds the hit record.
     #[inline(always)]
-    fn search_closest(&self, q: &Query) -> Closest {
-        let mut search = Search::new(self, q, 0.0);
+    fn search_closest(&self, q: &Query, record: bool) -> Closest {
+        let mut search = Search {
+            record,
+            ..Search::new(self, q, 0.0)
+        };
         let shifted = Ray::new(q.o, q.d);
         self.tri_bvh
             .closest(&shifted, q.t_max, &mut OnTriangles(&mut search));
@@ -776,8 +789,12 @@ struct Search<'a> {
     /// The primitive whose crossing ended a transmittance query (see
     /// `TRIANGLE_OCCLUDER`).
     occluder: u32,
-    /// `1 / d·d` of the f64 direction, for `Ball::may_cross`.
+    /// `1 / d·d` of the f64 direction, for `Ball::may_cross` (0 when
+    /// there are no shapes: triangle-only queries skip the division).
     inv_dd: f64,
+    /// Whether the closest hit's record (`World::finish`) will be built,
+    /// so that its material and object ids are worth prefetching.
+    record: bool,
 }
 
 impl<'a> Search<'a> {
@@ -790,7 +807,12 @@ impl<'a> Search<'a> {
             cutoff,
             done: None,
             occluder: u32::MAX,
-            inv_dd: 1.0 / q.d64.length_squared(),
+            inv_dd: if world.shapes.is_empty() {
+                0.0
+            } else {
+                1.0 / q.d64.length_squared()
+            },
+            record: true,
         }
     }
 }
@@ -802,7 +824,8 @@ impl Visitor for OnTriangles<'_, '_> {
     #[inline(always)]
     fn closest<K: Kernel>(&mut self, start: u32, count: u32) -> f32 {
         let s = &mut *self.0;
-        s.world.test_triangles::<K>(start, count, s.q, &mut s.best);
+        s.world
+            .test_triangles::<K>(start, count, s.q, &mut s.best, s.record);
         s.best.t
     }
 
