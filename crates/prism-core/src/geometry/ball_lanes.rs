@@ -160,6 +160,14 @@ pub struct BallLine {
 }
 
 impl BallLine {
+    /// For worlds without shapes, where no ball is ever tested.
+    pub const UNSET: BallLine = BallLine {
+        o: DVec3::ZERO,
+        d: DVec3::ZERO,
+        inv_dd: 0.0,
+        avx2: false,
+    };
+
     pub fn new(o: DVec3, d: DVec3) -> BallLine {
         BallLine {
             o,
