@@ -30,6 +30,13 @@ import common  # noqa: E402  (the peers' scene table: mesh, camera)
 
 EMBREE_BIN = "/tmp/embree3_rays"
 PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
+# prism's sets and the Embree figure each is paired with: `primary` and
+# `incoherent` time `World::closest_hit` (distance, primitive, barycentrics:
+# what rtcIntersect1 returns), the `_full` sets `World::intersect`, which also
+# builds the renderer's hit record; `primary_packets` is
+# `World::intersect_packet` (hit records included) against rtcIntersect16.
+PRISM_SETS = {"primary": "primary", "incoherent": "incoherent", "primary_full": "primary",
+              "incoherent_full": "incoherent", "primary_packets": "packets"}
 
 
 def build():
@@ -70,8 +77,7 @@ def run_prism(sc, w, h, t):
                          capture_output=True, text=True, check=True).stdout
     rows = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
     by = {r["rays"]: r for r in rows}
-    return {"build": by["primary"]["build_s"], "primary": by["primary"], "incoherent": by["incoherent"],
-            "packets": by["primary_packets"]}
+    return {"build": by["primary"]["build_s"], **{k: by[k] for k in PRISM_SETS}}
 
 
 def main():
@@ -92,24 +98,27 @@ def main():
             pairs = []
             for _ in range(a.rounds):
                 pairs.append((run_embree(sc, a.width, a.height, t), run_prism(sc, a.width, a.height, t)))
-            for kind in ("primary", "incoherent"):
-                ratio = statistics.median(p[kind]["mrays"] / e[kind]["mrays"] for e, p in pairs)
+            for kind in ("primary", "incoherent", "primary_full", "incoherent_full"):
+                peer = PRISM_SETS[kind]
+                ratio = statistics.median(p[kind]["mrays"] / e[peer]["mrays"] for e, p in pairs)
                 pm = statistics.median(p[kind]["mrays"] for _, p in pairs)
-                em = statistics.median(e[kind]["mrays"] for e, _ in pairs)
+                em = statistics.median(e[peer]["mrays"] for e, _ in pairs)
                 e, p = pairs[-1]
-                print(f"| {m} | {t} | {kind} | {pm:.2f} | {em:.2f} | {ratio:.2f} | "
-                      f"{p[kind]['hits']} / {e[kind]['hits']} | {p[kind]['tsum']:.1f} / {e[kind]['tsum']:.1f} |")
+                label = kind.replace("_full", ", with hit record")
+                print(f"| {m} | {t} | {label} | {pm:.2f} | {em:.2f} | {ratio:.2f} | "
+                      f"{p[kind]['hits']} / {e[peer]['hits']} | {p[kind]['tsum']:.1f} / {e[peer]['tsum']:.1f} |")
             # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
             # (World::intersect_packet) against Embree's rtcIntersect16 with the
             # coherent context on the same tiles, and against prism's single rays.
-            pk = statistics.median(p["packets"]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
-            pkm = statistics.median(p["packets"]["mrays"] for _, p in pairs)
+            pp = "primary_packets"
+            pk = statistics.median(p[pp]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
+            pkm = statistics.median(p[pp]["mrays"] for _, p in pairs)
             ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
-            gain = statistics.median(p["packets"]["mrays"] / p["primary"]["mrays"] for _, p in pairs)
+            gain = statistics.median(p[pp]["mrays"] / p["primary_full"]["mrays"] for _, p in pairs)
             e, p = pairs[-1]
-            print(f"| {m} | {t} | primary packets vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
-                  f"{p['packets']['hits']} / {e['packets']['hits']} | {p['packets']['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
-            print(f"| {m} | {t} | prism packets / prism single rays | | | {gain:.2f} | | |")
+            print(f"| {m} | {t} | primary packets (with hit records) vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
+                  f"{p[pp]['hits']} / {e['packets']['hits']} | {p[pp]['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
+            print(f"| {m} | {t} | prism packets / prism single rays with hit record | | | {gain:.2f} | | |")
             builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
                            statistics.median(e["build"] for e, _ in pairs),
                            statistics.median(p["build"] / e["build"] for e, p in pairs)))
