@@ -20,4 +20,4 @@ pub mod simd;
 mod test_rng;
 
 pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
-pub use packet::{Packet, PacketVisitor, PACKET};
+pub use packet::{Packet, PacketKernel, PacketVisitor, PACKET};

@@ -16,6 +16,8 @@
 //! the single ray's (the world handles order-dependent exact ties).
 
 use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
+#[cfg(target_arch = "x86_64")]
+use super::simd::Avx2;
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
 
@@ -44,6 +46,7 @@ impl Packet {
     /// The rays `ray(i)` (origin, direction) of the lanes set in `active`
     /// (nonzero, below `1 << PACKET`); `None` when their direction signs
     /// differ on some axis or an inverse direction is not finite.
+    #[inline(always)]
     pub fn new(active: u32, ray: impl Fn(usize) -> (Vec3, Vec3)) -> Option<Packet> {
         if active == 0 || active >> PACKET != 0 {
             return None;
@@ -100,6 +103,12 @@ impl Packet {
     /// the first ray).
     pub fn rays(&self) -> &Rays16 {
         &self.rays
+    }
+
+    /// The rays' inverse directions (`1 / d`, per axis and lane) and, per
+    /// axis, the index into `Boxes8::b` of the plane they all meet first.
+    pub(super) fn slabs(&self) -> (&[[f32; PACKET]; 3], [usize; 3]) {
+        (&self.inv_dir, self.near)
     }
 
     /// Smallest and largest origin coordinate on `axis` over the rays.
@@ -273,6 +282,23 @@ struct Waiting {
     lane: u32,
 }
 
+/// The packet traversal's kernels: the leaf tests of `RayLanesKernel` and
+/// the exact test of the packet's rays against one box.
+pub trait PacketKernel: RayLanesKernel {
+    /// `Packet::rays_in_box`: bit `r` set when ray `r` of the packet meets
+    /// box `lane` of `boxes` before `bound[r]`, with the single-ray slab
+    /// test's operations.
+    #[inline(always)]
+    fn rays_in_box(packet: &Packet, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
+        packet.rays_in_box(boxes, lane, bound)
+    }
+}
+
+impl PacketKernel for Portable {}
+
+#[cfg(target_arch = "x86_64")]
+impl PacketKernel for Avx2 {}
+
 impl Bvh {
     /// Shows every ray of `packet` every leaf whose box it meets before its
     /// `bound` (initially each ray's `t_max`, then what the visitor leaves
@@ -291,16 +317,6 @@ impl Bvh {
         self.closest_packet_with::<Portable>(packet, bound, visitor)
     }
 
-    #[cfg(test)]
-    pub(crate) fn closest_packet_portable(
-        &self,
-        packet: &Packet,
-        bound: &mut [f32; PACKET],
-        visitor: &mut impl PacketVisitor,
-    ) {
-        self.closest_packet_with::<Portable>(packet, bound, visitor)
-    }
-
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_packet_avx2(
@@ -309,11 +325,13 @@ impl Bvh {
         bound: &mut [f32; PACKET],
         visitor: &mut impl PacketVisitor,
     ) {
-        self.closest_packet_with::<super::simd::Avx2>(packet, bound, visitor)
+        self.closest_packet_with::<Avx2>(packet, bound, visitor)
     }
 
+    /// `closest_packet` through the kernels `K`, inlined into the caller
+    /// (which has enabled the CPU features `K` needs).
     #[inline(always)]
-    fn closest_packet_with<K: RayLanesKernel>(
+    pub(crate) fn closest_packet_with<K: PacketKernel>(
         &self,
         packet: &Packet,
         bound: &mut [f32; PACKET],
@@ -331,7 +349,7 @@ impl Bvh {
                 let rays = match at_box {
                     Some((node, lane)) => {
                         let (boxes, _, _) = self.node_parts(node);
-                        packet.rays_in_box(boxes, lane as usize, bound)
+                        K::rays_in_box(packet, boxes, lane as usize, bound)
                     }
                     None => packet.active,
                 };

@@ -17,8 +17,10 @@
 //! `intersect` does.
 
 use super::{Closest, Found, OnShapes, Query, Search, World};
-use crate::accel::simd::{RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS};
-use crate::accel::{Bvh, Packet, PacketVisitor, PACKET};
+#[cfg(target_arch = "x86_64")]
+use crate::accel::simd::{has_avx2, Avx2};
+use crate::accel::simd::{Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS};
+use crate::accel::{Packet, PacketKernel, PacketVisitor, PACKET};
 use crate::geometry::triangle::TriHit;
 use crate::geometry::{Ray, SurfaceHit};
 use glam::Vec3;
@@ -28,100 +30,135 @@ impl World {
     /// lengths. Fastest when consecutive groups of sixteen rays are
     /// coherent (a 4×4 pixel tile of a pinhole camera).
     pub fn intersect_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 and FMA.
+            return unsafe { self.intersect_packet_avx2(rays, t_max, out) };
+        }
+        self.intersect_packet_with::<Portable>(rays, t_max, out)
+    }
+
+    /// `intersect_packet` compiled for AVX2: the packet's setup and hit
+    /// records as well as the traversal.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn intersect_packet_avx2(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+    ) {
+        self.intersect_packet_with::<Avx2>(rays, t_max, out)
+    }
+
+    #[inline(always)]
+    fn intersect_packet_with<K: PacketKernel>(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+    ) {
         for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
-            self.intersect_sixteen(rays, t_max, out);
+            self.intersect_sixteen::<K>(rays, t_max, out);
         }
     }
 
-    /// At most sixteen rays (and as many answers).
-    fn intersect_sixteen(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
-        self.intersect_sixteen_by(rays, t_max, out, |bvh, packet, bound, leaves| {
-            bvh.closest_packet(packet, bound, leaves)
-        });
-    }
-
-    /// `intersect_sixteen` through the portable kernels or the run-time
-    /// choice.
-    #[cfg(test)]
-    fn intersect_sixteen_with(
+    /// At most sixteen rays (and as many answers); returns the rays handed
+    /// back to `intersect` for an exact tie.
+    #[inline(always)]
+    fn intersect_sixteen<K: PacketKernel>(
         &self,
         rays: &[Ray],
         t_max: f32,
         out: &mut [Option<SurfaceHit>],
-        portable: bool,
-    ) -> u32 {
-        self.intersect_sixteen_by(rays, t_max, out, |bvh, packet, bound, leaves| {
-            if portable {
-                bvh.closest_packet_portable(packet, bound, leaves)
-            } else {
-                bvh.closest_packet(packet, bound, leaves)
-            }
-        })
-    }
-
-    /// `intersect_sixteen` with `traverse` walking the triangle BVH; returns
-    /// the rays handed back to `intersect` for an exact tie.
-    fn intersect_sixteen_by(
-        &self,
-        rays: &[Ray],
-        t_max: f32,
-        out: &mut [Option<SurfaceHit>],
-        traverse: impl Fn(&Bvh, &Packet, &mut [f32; PACKET], &mut OnTrianglePacket),
     ) -> u32 {
         let n = rays.len().min(out.len()).min(PACKET);
         if n == 0 {
             return 0;
         }
-        let Some(mut packet) = Packet::new((1 << n) - 1, |i| (rays[i].origin, rays[i].dir)) else {
-            for i in 0..n {
-                out[i] = self.intersect(&rays[i], t_max);
-            }
+        let all = (1 << n) - 1;
+        let Some(mut packet) = Packet::new(all, |i| (rays[i].origin, rays[i].dir)) else {
+            self.intersect_each(&rays[..n], t_max, out);
             return 0;
         };
-        let ray = |i: usize| &rays[i.min(n - 1)];
         let mut single = 0u32;
-        let queries: [Query; PACKET] = if self.none_moved(&packet) {
-            std::array::from_fn(|i| Query::unshifted(ray(i), t_max))
-        } else {
+        if !self.none_moved(&packet) {
             // Moved rays keep the single-ray path (their origins are far
-            // apart); the packet goes on without them.
-            let queries = std::array::from_fn(|i| self.prepare(ray(i), t_max));
-            for (i, q) in queries.iter().enumerate().take(n) {
-                single |= ((q.t_shift != 0.0) as u32) << i;
+            // apart); the packet goes on without them. The others' queries
+            // are their rays, unshifted.
+            for (i, ray) in rays.iter().enumerate().take(n) {
+                single |= ((self.prepare(ray, t_max).t_shift != 0.0) as u32) << i;
             }
-            let kept = ((1 << n) - 1) & !single;
-            match Packet::new(kept, |i| (rays[i].origin, rays[i].dir)) {
-                Some(p) => packet = p,
-                None => {
-                    for i in 0..n {
-                        out[i] = self.intersect(&rays[i], t_max);
+            if single != 0 {
+                match Packet::new(all & !single, |i| (rays[i].origin, rays[i].dir)) {
+                    Some(p) => packet = p,
+                    None => {
+                        self.intersect_each(&rays[..n], t_max, out);
+                        return 0;
                     }
-                    return 0;
                 }
             }
-            queries
-        };
-        let mut leaves = OnTrianglePacket::new(self, &queries, packet.rays());
-        let mut bound: [f32; PACKET] = std::array::from_fn(|i| queries[i].t_max);
-        traverse(&self.tri_bvh, &packet, &mut bound, &mut leaves);
+        }
+        let mut leaves = OnTrianglePacket::new(self, t_max, packet.rays());
+        let mut bound = [t_max; PACKET];
+        self.tri_bvh
+            .closest_packet_with::<K>(&packet, &mut bound, &mut leaves);
         single |= leaves.ties;
-        for i in 0..n {
-            out[i] = if single >> i & 1 == 1 {
-                self.intersect(&rays[i], t_max)
+        for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
+            if single >> i & 1 == 1 {
+                *out = self.intersect(ray, t_max);
             } else {
-                self.finish_with_shapes(&queries[i], leaves.best[i])
-            };
+                self.finish_unshifted(ray, t_max, &leaves.best[i], out);
+            }
         }
         leaves.ties
     }
 
+    /// `out[i] = self.intersect(&rays[i], t_max)`, one ray at a time.
+    fn intersect_each(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        for (ray, out) in rays.iter().zip(out) {
+            *out = self.intersect(ray, t_max);
+        }
+    }
+
     /// Whether `prepare` leaves every ray of `packet` where it is (no ray
-    /// starts far outside the world), decided once for the packet: the
+    /// starts far outside the world), decided once for the packet: by the
+    /// f32 test `starts_near` over the packet's ranges, else by the f64
+    /// bound `none_moved_exactly`.
+    #[inline(always)]
+    fn none_moved(&self, packet: &Packet) -> bool {
+        self.all_start_near(packet) || self.none_moved_exactly(packet)
+    }
+
+    /// `starts_near` holds for every ray of `packet`: per axis, the origin
+    /// farthest outside the bounds' slab against the smallest direction
+    /// component (the signs agree, `Packet::new` checked; the origins are
+    /// finite). Each ray's own test computes the same expressions from a
+    /// nearer origin and a larger component, and rounding is monotone.
+    #[inline(always)]
+    fn all_start_near(&self, packet: &Packet) -> bool {
+        if self.bounds.is_empty() {
+            return false;
+        }
+        let (lo, hi) = (self.bounds.min, self.bounds.max);
+        let diag = (hi - lo).length();
+        let near = |a: usize| {
+            let (o_lo, o_hi) = packet.origin_range(a);
+            let (d_lo, d_hi) = packet.dir_range(a);
+            let dist = (lo[a] - o_lo).max(o_hi - hi[a]).max(0.0);
+            dist <= diag * d_lo.abs().min(d_hi.abs())
+        };
+        diag < f32::INFINITY && near(0) && near(1) && near(2)
+    }
+
+    /// `none_moved` by f64 arithmetic: the rays' direction signs agree
+    /// (`Packet::new` checked), so each ray's
+    /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
     /// rays' direction signs agree (`Packet::new` checked), so each ray's
     /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
     /// `prepare`'s own operations (rounding is monotone), at most the
     /// largest over the corners of the packet's origin and direction ranges.
-    fn none_moved(&self, packet: &Packet) -> bool {
+    fn none_moved_exactly(&self, packet: &Packet) -> bool {
         if self.bounds.is_empty() {
             return true;
         }
@@ -146,19 +183,33 @@ impl World {
         start <= diag
     }
 
-    /// The rest of `intersect` after the triangles: the analytic shapes
-    /// from the triangles' best, then the hit record.
-    fn finish_with_shapes(&self, q: &Query, best: Closest) -> Option<SurfaceHit> {
+    /// The rest of `intersect` after the triangles, for a ray `prepare`
+    /// leaves where it is: the analytic shapes from the triangles' `best`,
+    /// then the hit record, written into `out`. A triangle's record is
+    /// written in place when there are no shapes (`finish` would return the
+    /// same record: it adds the ray's shift, zero, to a positive distance).
+    #[inline(always)]
+    fn finish_unshifted(
+        &self,
+        ray: &Ray,
+        t_max: f32,
+        best: &Closest,
+        out: &mut Option<SurfaceHit>,
+    ) {
         if self.shapes.is_empty() {
-            return self.finish(q, &best);
+            *out = match best.found {
+                Found::Triangle(tri, hit) => Some(self.tris.surface(tri as usize, hit)),
+                _ => None,
+            };
+            return;
         }
-        let mut search = Search::new(self, q, 0.0);
-        search.best = best;
-        let shifted = Ray::new(q.o, q.d);
+        let q = Query::unshifted(ray, t_max);
+        let mut search = Search::new(self, &q, 0.0);
+        search.best = *best;
         let bound = search.best.t;
         self.shape_bvh
-            .closest(&shifted, bound, &mut OnShapes(&mut search));
-        self.finish(q, &search.best)
+            .closest(ray, bound, &mut OnShapes(&mut search));
+        *out = self.finish(&q, &search.best);
     }
 }
 
@@ -170,7 +221,8 @@ impl World {
 /// `World::test_triangles` does.
 struct OnTrianglePacket<'a> {
     world: &'a World,
-    queries: &'a [Query; PACKET],
+    /// The rays' common `t_max`.
+    t_max: f32,
     /// The packet's origins and directions in lanes: those of the queries
     /// of its rays (`prepare` moved none of them).
     rays: &'a Rays16,
@@ -183,12 +235,12 @@ struct OnTrianglePacket<'a> {
 const _: () = assert!(PACKET == RAYS);
 
 impl<'a> OnTrianglePacket<'a> {
-    fn new(world: &'a World, queries: &'a [Query; PACKET], rays: &'a Rays16) -> Self {
+    fn new(world: &'a World, t_max: f32, rays: &'a Rays16) -> Self {
         OnTrianglePacket {
             world,
-            queries,
+            t_max,
             rays,
-            best: std::array::from_fn(|i| Closest::none(queries[i].t_max)),
+            best: [Closest::none(t_max); PACKET],
             ties: 0,
         }
     }
@@ -220,10 +272,11 @@ impl<'a> OnTrianglePacket<'a> {
         while rays != 0 {
             let r = rays.trailing_zeros() as usize;
             rays &= rays - 1;
-            let q = &self.queries[r];
+            let lane = |v: &[[f32; PACKET]; 3]| Vec3::new(v[0][r], v[1][r], v[2][r]);
+            let (o, d) = (lane(&self.rays.o), lane(&self.rays.d));
             let mut lanes = TriLanes::default();
-            let limit = self.best[r].limit(q.t_max);
-            let mut mask = K::triangles(tris, q.o, q.d, limit, &mut lanes) & in_leaf;
+            let limit = self.best[r].limit(self.t_max);
+            let mut mask = K::triangles(tris, o, d, limit, &mut lanes) & in_leaf;
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
@@ -247,8 +300,7 @@ impl<'a> OnTrianglePacket<'a> {
     ) {
         let tris = self.world.tris.block(block as usize);
         let first = block as usize * LANES;
-        let limit: [f32; PACKET] =
-            std::array::from_fn(|r| self.best[r].limit(self.queries[r].t_max));
+        let limit: [f32; PACKET] = std::array::from_fn(|r| self.best[r].limit(self.t_max));
         let mut hits = RayHits16::default();
         for i in 0..(count as usize).min(LANES) {
             let corner =
@@ -297,6 +349,41 @@ mod tests {
     use super::*;
     use crate::geometry::world_tests::{icosphere, scene_with, sphere, triangles, Rng};
     use glam::{DVec3, Vec3};
+
+    /// Which kernels `sixteen` runs the packet through.
+    #[derive(Clone, Copy)]
+    enum Kernels {
+        Portable,
+        Avx2,
+        /// The run-time choice of `intersect_packet`.
+        Best,
+    }
+
+    /// `World::intersect_sixteen` through `kernels`; its ties, `None` when
+    /// the CPU lacks the kernels' features.
+    fn sixteen(
+        w: &World,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+        kernels: Kernels,
+    ) -> Option<u32> {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn avx2(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
+            w.intersect_sixteen::<Avx2>(rays, t, out)
+        }
+        match kernels {
+            Kernels::Portable => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx2 | Kernels::Best if has_avx2() => {
+                // SAFETY: the CPU has AVX2 and FMA.
+                Some(unsafe { avx2(w, rays, t_max, out) })
+            }
+            Kernels::Avx2 => None,
+            Kernels::Best => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
+        }
+    }
 
     /// `intersect_packet` against `intersect` ray by ray, bit for bit;
     /// returns the number of hits.
@@ -448,7 +535,8 @@ mod tests {
             .chunks(PACKET)
             .map(|c| {
                 let mut out = [None; PACKET];
-                w.intersect_sixteen_with(c, f32::INFINITY, &mut out, false)
+                sixteen(&w, c, f32::INFINITY, &mut out, Kernels::Best)
+                    .unwrap()
                     .count_ones()
             })
             .sum();
@@ -471,7 +559,7 @@ mod tests {
     fn the_packet_shortcut_is_never_wrong_about_moved_rays() {
         let w = mesh_world(4);
         let mut rng = Rng::new(5);
-        let (mut kept, mut moved) = (0, 0);
+        let (mut kept, mut moved, mut near) = (0, 0, 0);
         for _ in 0..300 {
             let eye = (rng.unit() * rng.range(0.0, 30.0)).as_vec3();
             let rays = camera_tiles(
@@ -490,9 +578,16 @@ mod tests {
                 assert!(!any_moved, "{eye:?}");
                 kept += 1;
             }
+            if w.all_start_near(&packet) {
+                assert!(rays.iter().all(|r| w.starts_near(r)), "{eye:?}");
+                near += 1;
+            }
             moved += any_moved as usize;
         }
-        assert!(kept > 20 && moved > 20, "{kept} {moved}");
+        assert!(
+            kept > 20 && moved > 20 && near > 20,
+            "{kept} {moved} {near}"
+        );
     }
 
     #[test]
@@ -501,13 +596,17 @@ mod tests {
         let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
         let mut hits = 0;
         for chunk in rays.chunks(PACKET) {
-            let run = |portable: bool| {
+            let run = |kernels: Kernels| {
                 let mut out = [None; PACKET];
-                let ties = w.intersect_sixteen_with(chunk, f32::INFINITY, &mut out, portable);
-                (out, ties)
+                let ties = sixteen(&w, chunk, f32::INFINITY, &mut out, kernels)?;
+                Some((out, ties))
             };
-            let (got, ties) = run(true);
-            assert_eq!((got, ties), run(false));
+            let (got, ties) = run(Kernels::Portable).unwrap();
+            for kernels in [Kernels::Avx2, Kernels::Best] {
+                if let Some(other) = run(kernels) {
+                    assert_eq!((got, ties), other);
+                }
+            }
             for (r, h) in chunk.iter().zip(&got) {
                 assert_eq!(*h, w.intersect_portable(r, f32::INFINITY));
                 hits += h.is_some() as usize;
@@ -530,10 +629,8 @@ mod tests {
                 continue;
             };
             packets += 1;
-            let queries: [Query; PACKET] =
-                std::array::from_fn(|i| Query::unshifted(&chunk[i], 6.0));
-            let mut a = OnTrianglePacket::new(&w, &queries, packet.rays());
-            let mut b = OnTrianglePacket::new(&w, &queries, packet.rays());
+            let mut a = OnTrianglePacket::new(&w, 6.0, packet.rays());
+            let mut b = OnTrianglePacket::new(&w, 6.0, packet.rays());
             let (mut bound_a, mut bound_b) = ([6.0; PACKET], [6.0; PACKET]);
             let masks = [0xFFFF, 0x00FF, 0xFF00, (0x8421 << (k % 4)) & 0xFFFF];
             for block in 0..(w.tris.slots() / LANES) as u32 {
