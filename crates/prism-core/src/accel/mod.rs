@@ -4,6 +4,8 @@
 //! * `bvh`: the binary tree collapsed into 8-wide nodes, closest-hit and
 //!   any-hit traversals.
 //! * `packet`: closest-hit traversal for packets of up to 16 coherent rays.
+//! * `ray_lanes512`: the packet's AVX-512 kernels (sixteen rays a register,
+//!   chosen at run time).
 //! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
 //!   a portable fallback with bit-identical results).
 //! * `pages`: the big arrays on transparent huge pages.
@@ -14,6 +16,8 @@
 mod build;
 mod bvh;
 mod packet;
+#[cfg(target_arch = "x86_64")]
+pub mod ray_lanes512;
 pub(crate) mod pages;
 pub mod simd;
 #[cfg(test)]

@@ -17,7 +17,10 @@
 
 use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
 #[cfg(target_arch = "x86_64")]
-use super::simd::Avx2;
+use super::{
+    ray_lanes512::{has_avx512, Avx512},
+    simd::Avx2,
+};
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
 
@@ -263,7 +266,7 @@ fn min_of(candidate: f32, acc: f32) -> f32 {
 pub trait PacketVisitor {
     /// Tests `order[start..start + count]` against the rays set in `rays`
     /// and lowers their `bound`s to their closest hits so far.
-    fn leaf<K: RayLanesKernel>(
+    fn leaf<K: PacketKernel>(
         &mut self,
         start: u32,
         count: u32,
@@ -292,6 +295,13 @@ pub trait PacketKernel: RayLanesKernel {
     fn rays_in_box(packet: &Packet, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
         packet.rays_in_box(boxes, lane, bound)
     }
+
+    /// Passes of `triangle_rays` a triangle takes for the rays set in
+    /// `rays`: one per eight-ray half with a ray to test.
+    #[inline(always)]
+    fn ray_passes(rays: u32) -> u32 {
+        (rays & 0xFF != 0) as u32 + (rays >> 8 != 0) as u32
+    }
 }
 
 impl PacketKernel for Portable {}
@@ -310,11 +320,27 @@ impl Bvh {
         visitor: &mut impl PacketVisitor,
     ) {
         #[cfg(target_arch = "x86_64")]
+        if has_avx512() {
+            // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
+            return unsafe { self.closest_packet_avx512(packet, bound, visitor) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_packet_avx2(packet, bound, visitor) };
         }
         self.closest_packet_with::<Portable>(packet, bound, visitor)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn closest_packet_avx512(
+        &self,
+        packet: &Packet,
+        bound: &mut [f32; PACKET],
+        visitor: &mut impl PacketVisitor,
+    ) {
+        self.closest_packet_with::<Avx512>(packet, bound, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]

@@ -18,6 +18,8 @@
 
 use super::{Closest, Found, OnShapes, Query, Search, World};
 #[cfg(target_arch = "x86_64")]
+use crate::accel::ray_lanes512::{has_avx512, Avx512};
+#[cfg(target_arch = "x86_64")]
 use crate::accel::simd::{has_avx2, Avx2};
 use crate::accel::simd::{Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS};
 use crate::accel::{Packet, PacketKernel, PacketVisitor, PACKET};
@@ -30,6 +32,11 @@ impl World {
     /// lengths. Fastest when consecutive groups of sixteen rays are
     /// coherent (a 4×4 pixel tile of a pinhole camera).
     pub fn intersect_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx512() {
+            // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
+            return unsafe { self.intersect_packet_avx512(rays, t_max, out) };
+        }
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
@@ -49,6 +56,18 @@ impl World {
         out: &mut [Option<SurfaceHit>],
     ) {
         self.intersect_packet_with::<Avx2>(rays, t_max, out)
+    }
+
+    /// `intersect_packet` with the AVX-512 packet kernels.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn intersect_packet_avx512(
+        &self,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+    ) {
+        self.intersect_packet_with::<Avx512>(rays, t_max, out)
     }
 
     #[inline(always)]
@@ -325,7 +344,7 @@ impl<'a> OnTrianglePacket<'a> {
 
 impl PacketVisitor for OnTrianglePacket<'_> {
     #[inline(always)]
-    fn leaf<K: RayLanesKernel>(
+    fn leaf<K: PacketKernel>(
         &mut self,
         block: u32,
         count: u32,
@@ -333,10 +352,8 @@ impl PacketVisitor for OnTrianglePacket<'_> {
         bound: &mut [f32; PACKET],
     ) {
         // A ray per pass (eight triangles a pass) or a triangle per pass
-        // (eight rays a pass, a half of the packet without rays skipped):
-        // whichever makes fewer passes.
-        let halves = (rays & 0xFF != 0) as u32 + (rays >> 8 != 0) as u32;
-        if count * halves > rays.count_ones() {
+        // (`K::ray_passes` passes of the rays): whichever makes fewer.
+        if count * K::ray_passes(rays) > rays.count_ones() {
             self.leaf_per_ray::<K>(block, count, rays, bound)
         } else {
             self.leaf_lanes::<K>(block, count, rays, bound)
@@ -355,6 +372,7 @@ mod tests {
     enum Kernels {
         Portable,
         Avx2,
+        Avx512,
         /// The run-time choice of `intersect_packet`.
         Best,
     }
@@ -373,14 +391,24 @@ mod tests {
         unsafe fn avx2(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
             w.intersect_sixteen::<Avx2>(rays, t, out)
         }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx2,fma")]
+        unsafe fn avx512(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
+            w.intersect_sixteen::<Avx512>(rays, t, out)
+        }
         match kernels {
             Kernels::Portable => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
+            #[cfg(target_arch = "x86_64")]
+            Kernels::Avx512 | Kernels::Best if has_avx512() => {
+                // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
+                Some(unsafe { avx512(w, rays, t_max, out) })
+            }
             #[cfg(target_arch = "x86_64")]
             Kernels::Avx2 | Kernels::Best if has_avx2() => {
                 // SAFETY: the CPU has AVX2 and FMA.
                 Some(unsafe { avx2(w, rays, t_max, out) })
             }
-            Kernels::Avx2 => None,
+            Kernels::Avx2 | Kernels::Avx512 => None,
             Kernels::Best => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
         }
     }
@@ -591,7 +619,7 @@ mod tests {
     }
 
     #[test]
-    fn portable_and_avx2_packet_traversals_agree() {
+    fn portable_avx2_and_avx512_packet_traversals_agree() {
         let w = mesh_world(2);
         let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
         let mut hits = 0;
@@ -602,7 +630,7 @@ mod tests {
                 Some((out, ties))
             };
             let (got, ties) = run(Kernels::Portable).unwrap();
-            for kernels in [Kernels::Avx2, Kernels::Best] {
+            for kernels in [Kernels::Avx2, Kernels::Avx512, Kernels::Best] {
                 if let Some(other) = run(kernels) {
                     assert_eq!((got, ties), other);
                 }

@@ -1,0 +1,304 @@
+//! AVX-512 kernels of the packet traversal: the sixteen rays of a packet
+//! fill one 512-bit register, so the exact test of the rays against a box
+//! and the test of one triangle against the rays take one pass each
+//! instead of two of AVX2's eight lanes. Same IEEE operations in the same
+//! order as the portable kernels (no fused multiply-add), so the results
+//! are bit-identical; the single ray's eight-lane kernels are AVX2's.
+//! Chosen at run time (`has_avx512`).
+
+use super::packet::{Packet, PacketKernel, PACKET};
+use super::simd::{
+    has_avx2, Avx2, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
+    TriLanes, FAR_SCALE, LANES, RAYS,
+};
+use glam::Vec3;
+use std::arch::x86_64::*;
+
+/// Only used inside functions compiled with `avx512f,avx2,fma` enabled,
+/// after `has_avx512` said so.
+pub struct Avx512;
+
+/// Whether the AVX-512 packet kernels can run here.
+#[inline]
+pub fn has_avx512() -> bool {
+    is_x86_feature_detected!("avx512f") && has_avx2()
+}
+
+// A packet's rays are one register's lanes.
+const _: () = assert!(PACKET == RAYS && RAYS == 16);
+
+impl Kernel for Avx512 {
+    type Ray = <Avx2 as Kernel>::Ray;
+
+    #[inline(always)]
+    fn ray(r: &RayBoxes) -> Self::Ray {
+        Avx2::ray(r)
+    }
+
+    #[inline(always)]
+    fn boxes(boxes: &Boxes8, ray: &Self::Ray, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        Avx2::boxes(boxes, ray, t_max, near)
+    }
+
+    #[inline(always)]
+    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+        Avx2::triangles(tris, o, d, t_max, out)
+    }
+}
+
+#[inline(always)]
+unsafe fn load(v: &[f32; RAYS]) -> __m512 {
+    _mm512_loadu_ps(v.as_ptr())
+}
+
+#[inline(always)]
+unsafe fn load3(v: &[[f32; RAYS]; 3]) -> [__m512; 3] {
+    [load(&v[0]), load(&v[1]), load(&v[2])]
+}
+
+#[inline(always)]
+unsafe fn splat(v: Vec3) -> [__m512; 3] {
+    [
+        _mm512_set1_ps(v.x),
+        _mm512_set1_ps(v.y),
+        _mm512_set1_ps(v.z),
+    ]
+}
+
+#[inline(always)]
+unsafe fn sub(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
+    [
+        _mm512_sub_ps(a[0], b[0]),
+        _mm512_sub_ps(a[1], b[1]),
+        _mm512_sub_ps(a[2], b[2]),
+    ]
+}
+
+/// `a × b` per lane, in `Vec3::cross` order.
+#[inline(always)]
+unsafe fn cross(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
+    [
+        _mm512_sub_ps(_mm512_mul_ps(a[1], b[2]), _mm512_mul_ps(b[1], a[2])),
+        _mm512_sub_ps(_mm512_mul_ps(a[2], b[0]), _mm512_mul_ps(b[2], a[0])),
+        _mm512_sub_ps(_mm512_mul_ps(a[0], b[1]), _mm512_mul_ps(b[0], a[1])),
+    ]
+}
+
+/// `a · b` per lane, in `Vec3::dot` order.
+#[inline(always)]
+unsafe fn dot(a: [__m512; 3], b: [__m512; 3]) -> __m512 {
+    _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(a[0], b[0]), _mm512_mul_ps(a[1], b[1])),
+        _mm512_mul_ps(a[2], b[2]),
+    )
+}
+
+impl RayLanesKernel for Avx512 {
+    /// The steps of `geometry::intersect_triangle`, the sixteen rays per
+    /// instruction (the edges are the scalar test's own subtractions, once
+    /// for all rays).
+    #[inline(always)]
+    fn triangle_rays(
+        rays: &Rays16,
+        test: u32,
+        [v1, v2, v3]: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        // SAFETY: only reached from `avx512f` functions entered after
+        // run-time detection; every load and store is of a whole
+        // sixteen-float array.
+        unsafe {
+            let (v1, e1, e2) = (splat(v1), splat(v2 - v1), splat(v3 - v1));
+            let (o, d) = (load3(&rays.o), load3(&rays.d));
+            let zero = _mm512_setzero_ps();
+            let one = _mm512_set1_ps(1.0);
+            let pv = cross(d, e2);
+            let det = dot(e1, pv);
+            // det != 0 and finite (NaN fails both ordered compares).
+            let mut ok = _mm512_mask_cmp_ps_mask::<_CMP_NEQ_OQ>(test as u16, det, zero)
+                & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(det), _mm512_set1_ps(f32::INFINITY));
+            let inv = _mm512_div_ps(one, det);
+            let s = sub(o, v1);
+            let alpha = _mm512_mul_ps(dot(s, pv), inv);
+            ok &= _mm512_cmp_ps_mask::<_CMP_GE_OQ>(alpha, zero)
+                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(alpha, one);
+            let q = cross(s, e1);
+            let beta = _mm512_mul_ps(dot(d, q), inv);
+            // Rejected when beta < 0 or alpha + beta > 1 (a NaN beta is
+            // not rejected here, as in the scalar test).
+            ok &= !(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(beta, zero)
+                | _mm512_cmp_ps_mask::<_CMP_GT_OQ>(_mm512_add_ps(alpha, beta), one));
+            let t = _mm512_mul_ps(dot(e2, q), inv);
+            ok &= _mm512_cmp_ps_mask::<_CMP_GT_OQ>(t, zero)
+                & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(t, load(limit));
+            if ok != 0 {
+                _mm512_storeu_ps(out.t.as_mut_ptr(), t);
+                _mm512_storeu_ps(out.alpha.as_mut_ptr(), alpha);
+                _mm512_storeu_ps(out.beta.as_mut_ptr(), beta);
+            }
+            ok as u32
+        }
+    }
+}
+
+impl PacketKernel for Avx512 {
+    /// `Packet::rays_in_box` with the sixteen rays in one register.
+    #[inline(always)]
+    fn rays_in_box(packet: &Packet, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
+        let (inv_dir, near) = packet.slabs();
+        let rays = packet.rays();
+        // SAFETY: as in `triangle_rays`.
+        unsafe {
+            let mut lo = _mm512_setzero_ps();
+            let mut hi = load(bound);
+            for a in 0..3 {
+                let nb = _mm512_set1_ps(boxes.b[near[a]][lane]);
+                let fb = _mm512_set1_ps(boxes.b[near[a] ^ 1][lane]);
+                let (o, inv) = (load(&rays.o[a]), load(&inv_dir[a]));
+                let n = _mm512_mul_ps(_mm512_sub_ps(nb, o), inv);
+                let f = _mm512_mul_ps(_mm512_sub_ps(fb, o), inv);
+                // max_ps/min_ps return the second operand when either is
+                // NaN, as `max_of`/`min_of` keep the accumulator.
+                lo = _mm512_max_ps(n, lo);
+                hi = _mm512_min_ps(f, hi);
+            }
+            let far = _mm512_mul_ps(hi, _mm512_set1_ps(FAR_SCALE));
+            _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(packet.active() as u16, lo, far) as u32
+        }
+    }
+
+    /// One pass tests a triangle against all sixteen rays.
+    #[inline(always)]
+    fn ray_passes(_rays: u32) -> u32 {
+        1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::simd::Portable;
+    use crate::accel::test_rng::Rng;
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn triangle_rays_512(
+        rays: &Rays16,
+        test: u32,
+        tri: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        Avx512::triangle_rays(rays, test, tri, limit, out)
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn rays_in_box_512(p: &Packet, b: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
+        Avx512::rays_in_box(p, b, lane, bound)
+    }
+
+    /// Sixteen rays around one (sometimes unrelated ones), with the
+    /// awkward values of `Rng::tricky`.
+    fn rays(rng: &mut Rng, round: usize) -> Vec<(Vec3, Vec3)> {
+        let (o, d) = (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0));
+        (0..RAYS)
+            .map(|_| {
+                if round % 4 == 0 {
+                    (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0))
+                } else {
+                    (o, d + Vec3::new(rng.f(-0.2, 0.2), rng.f(-0.2, 0.2), 0.0))
+                }
+            })
+            .collect()
+    }
+
+    fn limits(rng: &mut Rng) -> [f32; RAYS] {
+        std::array::from_fn(|_| {
+            if rng.f(0.0, 1.0) < 0.3 {
+                f32::INFINITY
+            } else {
+                rng.f(0.0, 5.0)
+            }
+        })
+    }
+
+    /// Whole, half and scattered sets of rays.
+    fn subset(rng: &mut Rng, round: usize) -> u32 {
+        match round % 3 {
+            0 => 0xFFFF,
+            1 => 0x00FF << (8 * (round / 3 % 2)),
+            _ => (rng.f(0.0, 1.0) * 65536.0) as u32 & 0xFFFF,
+        }
+    }
+
+    #[test]
+    fn triangle_rays_agree_with_the_portable_kernel_bit_for_bit() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0x853C49E6748FEA9B);
+        let mut hits = 0;
+        for round in 0..20000 {
+            let mut lanes = Rays16::default();
+            for (r, (o, d)) in rays(&mut rng, round).into_iter().enumerate() {
+                for a in 0..3 {
+                    lanes.o[a][r] = o[a];
+                    lanes.d[a][r] = d[a];
+                }
+            }
+            let limit = limits(&mut rng);
+            let tri = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
+            let test = subset(&mut rng, round);
+            let (mut h1, mut h2) = (RayHits16::default(), RayHits16::default());
+            let m1 = Portable::triangle_rays(&lanes, test, tri, &limit, &mut h1);
+            // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+            let m2 = unsafe { triangle_rays_512(&lanes, test, tri, &limit, &mut h2) };
+            assert_eq!(m1, m2, "round {round}");
+            for r in (0..RAYS).filter(|r| m1 >> r & 1 == 1) {
+                let bits = |h: &RayHits16| [h.t[r], h.alpha[r], h.beta[r]].map(f32::to_bits);
+                assert_eq!(bits(&h1), bits(&h2), "round {round} ray {r}");
+                hits += 1;
+            }
+        }
+        assert!(hits > 2000, "{hits}");
+    }
+
+    #[test]
+    fn rays_in_box_agrees_with_the_portable_test_bit_for_bit() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0xDA942042E4DD58B5);
+        let (mut packets, mut passed, mut culled) = (0, 0, 0);
+        for round in 0..20000 {
+            let rays = rays(&mut rng, round);
+            let Some(p) = Packet::new(subset(&mut rng, round), |i| rays[i]) else {
+                continue;
+            };
+            packets += 1;
+            let mut boxes = Boxes8 {
+                b: [[0.0; LANES]; 6],
+            };
+            for lane in 0..LANES {
+                let (a, b) = (rng.tricky_vec(-2.0, 2.0), rng.tricky_vec(-2.0, 2.0));
+                for axis in 0..3 {
+                    boxes.b[2 * axis][lane] = a[axis].min(b[axis]);
+                    boxes.b[2 * axis + 1][lane] = a[axis].max(b[axis]);
+                }
+            }
+            let bound = limits(&mut rng);
+            for lane in 0..LANES {
+                let want = <Portable as PacketKernel>::rays_in_box(&p, &boxes, lane, &bound);
+                // SAFETY: as above.
+                let got = unsafe { rays_in_box_512(&p, &boxes, lane, &bound) };
+                assert_eq!(got, want, "round {round} lane {lane}");
+                passed += want.count_ones();
+                culled += (p.active() & !want).count_ones();
+            }
+        }
+        assert!(
+            packets > 1000 && passed > 10_000 && culled > 10_000,
+            "{packets} {passed} {culled}"
+        );
+    }
+}
