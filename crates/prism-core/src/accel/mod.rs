@@ -16,9 +16,9 @@
 mod build;
 mod bvh;
 mod packet;
+pub(crate) mod pages;
 #[cfg(target_arch = "x86_64")]
 pub mod ray_lanes512;
-pub(crate) mod pages;
 pub mod simd;
 #[cfg(test)]
 mod test_rng;

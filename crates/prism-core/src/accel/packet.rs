@@ -16,12 +16,12 @@
 //! the single ray's (the world handles order-dependent exact ties).
 
 use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
+use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 #[cfg(target_arch = "x86_64")]
 use super::{
     ray_lanes512::{has_avx512, Avx512},
     simd::Avx2,
 };
-use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use glam::Vec3;
 
 /// Rays in a packet.

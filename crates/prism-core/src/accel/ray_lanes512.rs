@@ -117,7 +117,10 @@ impl RayLanesKernel for Avx512 {
             let det = dot(e1, pv);
             // det != 0 and finite (NaN fails both ordered compares).
             let mut ok = _mm512_mask_cmp_ps_mask::<_CMP_NEQ_OQ>(test as u16, det, zero)
-                & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(_mm512_abs_ps(det), _mm512_set1_ps(f32::INFINITY));
+                & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(
+                    _mm512_abs_ps(det),
+                    _mm512_set1_ps(f32::INFINITY),
+                );
             let inv = _mm512_div_ps(one, det);
             let s = sub(o, v1);
             let alpha = _mm512_mul_ps(dot(s, pv), inv);
@@ -203,7 +206,7 @@ mod tests {
         let (o, d) = (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0));
         (0..RAYS)
             .map(|_| {
-                if round % 4 == 0 {
+                if round.is_multiple_of(4) {
                     (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0))
                 } else {
                     (o, d + Vec3::new(rng.f(-0.2, 0.2), rng.f(-0.2, 0.2), 0.0))
