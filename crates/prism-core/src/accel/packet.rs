@@ -296,6 +296,12 @@ pub trait PacketKernel: RayLanesKernel {
         packet.rays_in_box(boxes, lane, bound)
     }
 
+    /// `Packet::frustum_boxes` (the same operations).
+    #[inline(always)]
+    fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        packet.frustum_boxes(boxes, t_max, near)
+    }
+
     /// Passes of `triangle_rays` a triangle takes for the rays set in
     /// `rays`: one per eight-ray half with a ray to test.
     #[inline(always)]
@@ -307,7 +313,65 @@ pub trait PacketKernel: RayLanesKernel {
 impl PacketKernel for Portable {}
 
 #[cfg(target_arch = "x86_64")]
-impl PacketKernel for Avx2 {}
+impl PacketKernel for Avx2 {
+    #[inline(always)]
+    fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        // SAFETY: only reached from `avx2,fma` functions entered after
+        // run-time detection.
+        unsafe { frustum_avx::boxes(packet, boxes, t_max, near) }
+    }
+}
+
+/// `Packet::frustum_boxes` in AVX registers, operation for operation (the
+/// compiler's version of the portable code builds the bit mask lane by
+/// lane).
+#[cfg(target_arch = "x86_64")]
+pub(super) mod frustum_avx {
+    use super::{Boxes8, Packet, FAR_SCALE, LANES};
+    use std::arch::x86_64::*;
+
+    /// Callers must have AVX enabled.
+    #[inline(always)]
+    pub(in crate::accel) unsafe fn boxes(
+        packet: &Packet,
+        boxes: &Boxes8,
+        t_max: f32,
+        near: &mut [f32; LANES],
+    ) -> u32 {
+        let shared = packet.o_lo == packet.o_hi;
+        let mut lo = _mm256_setzero_ps();
+        let mut hi = _mm256_set1_ps(t_max);
+        for a in 0..3 {
+            let (il, ih) = (
+                _mm256_set1_ps(packet.inv_lo[a]),
+                _mm256_set1_ps(packet.inv_hi[a]),
+            );
+            let (ol, oh) = (
+                _mm256_set1_ps(packet.o_lo[a]),
+                _mm256_set1_ps(packet.o_hi[a]),
+            );
+            let nb = _mm256_loadu_ps(boxes.b[packet.near[a]].as_ptr());
+            let fb = _mm256_loadu_ps(boxes.b[packet.near[a] ^ 1].as_ptr());
+            // `min_of(c, acc)` and `max_of(c, acc)` are `min_ps(c, acc)`
+            // and `max_ps(c, acc)`: both keep `acc` on NaN or equality.
+            let (n0, f0) = (_mm256_sub_ps(nb, oh), _mm256_sub_ps(fb, oh));
+            let mut n = _mm256_min_ps(_mm256_mul_ps(n0, il), _mm256_mul_ps(n0, ih));
+            let mut f = _mm256_max_ps(_mm256_mul_ps(f0, il), _mm256_mul_ps(f0, ih));
+            if !shared {
+                let (n1, f1) = (_mm256_sub_ps(nb, ol), _mm256_sub_ps(fb, ol));
+                let n_ol = _mm256_min_ps(_mm256_mul_ps(n1, il), _mm256_mul_ps(n1, ih));
+                let f_ol = _mm256_max_ps(_mm256_mul_ps(f1, il), _mm256_mul_ps(f1, ih));
+                n = _mm256_min_ps(n, n_ol);
+                f = _mm256_max_ps(f, f_ol);
+            }
+            lo = _mm256_max_ps(n, lo);
+            hi = _mm256_min_ps(f, hi);
+        }
+        _mm256_storeu_ps(near.as_mut_ptr(), lo);
+        let far = _mm256_mul_ps(hi, _mm256_set1_ps(FAR_SCALE));
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lo, far)) as u32
+    }
+}
 
 impl Bvh {
     /// Shows every ray of `packet` every leaf whose box it meets before its
@@ -386,7 +450,7 @@ impl Bvh {
             } else {
                 let (boxes, child, valid) = self.node_parts(at);
                 let mut near = [0.0; LANES];
-                let mut mask = packet.frustum_boxes(boxes, widest, &mut near) & valid;
+                let mut mask = K::frustum_boxes(packet, boxes, widest, &mut near) & valid;
                 if mask != 0 {
                     let node = at;
                     let first = mask.trailing_zeros();
@@ -477,9 +541,16 @@ mod tests {
         assert_eq!(p.near, [0, 3, 5]);
     }
 
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx2_frustum(p: &Packet, b: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        <Avx2 as PacketKernel>::frustum_boxes(p, b, t_max, near)
+    }
+
     /// Every ray's own slab test (the single-ray kernel) passing a box
-    /// implies the packet's frustum test passes it, entering no later;
-    /// and `rays_in_box` is exactly the single-ray test, ray by ray.
+    /// implies the packet's frustum test passes it, entering no later
+    /// (and the AVX version of the frustum test is the portable one, bit for
+    /// bit); `rays_in_box` is exactly the single-ray test, ray by ray.
     #[test]
     fn the_frustum_test_bounds_every_rays_own_box_test() {
         let mut rng = Rng(0x2545F4914F6CDD1D);
@@ -516,6 +587,14 @@ mod tests {
             let widest = p.widest(&bound);
             let mut frustum_near = [0.0; LANES];
             let frustum = p.frustum_boxes(&boxes, widest, &mut frustum_near);
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                let mut avx_near = [0.0; LANES];
+                // SAFETY: the CPU has AVX2 and FMA.
+                let avx = unsafe { avx2_frustum(&p, &boxes, widest, &mut avx_near) };
+                assert_eq!(avx, frustum, "round {round}");
+                assert_eq!(avx_near.map(f32::to_bits), frustum_near.map(f32::to_bits));
+            }
             for (r, &(o, d)) in rays.iter().enumerate() {
                 let mut near = [0.0; LANES];
                 let own = Portable::boxes(&boxes, &RayBoxes::new(o, d), bound[r], &mut near);

@@ -6,7 +6,7 @@
 //! are bit-identical; the single ray's eight-lane kernels are AVX2's.
 //! Chosen at run time (`has_avx512`).
 
-use super::packet::{Packet, PacketKernel, PACKET};
+use super::packet::{frustum_avx, Packet, PacketKernel, PACKET};
 use super::simd::{
     has_avx2, Avx2, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
     TriLanes, FAR_SCALE, LANES, RAYS,
@@ -169,6 +169,13 @@ impl PacketKernel for Avx512 {
             let far = _mm512_mul_ps(hi, _mm512_set1_ps(FAR_SCALE));
             _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(packet.active() as u16, lo, far) as u32
         }
+    }
+
+    /// AVX2's version (eight boxes are one 256-bit register).
+    #[inline(always)]
+    fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        // SAFETY: as in `triangle_rays` (AVX-512F implies AVX).
+        unsafe { frustum_avx::boxes(packet, boxes, t_max, near) }
     }
 
     /// One pass tests a triangle against all sixteen rays.
