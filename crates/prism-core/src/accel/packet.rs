@@ -23,6 +23,7 @@ use super::{
     simd::Avx2,
 };
 use glam::Vec3;
+use std::cell::OnceCell;
 
 /// Rays in a packet.
 pub const PACKET: usize = 16;
@@ -35,12 +36,16 @@ pub struct Packet {
     active: u32,
     /// Origins and directions, in lanes (also the leaf test's input).
     rays: Rays16,
-    inv_dir: [[f32; PACKET]; 3],
+    /// `1 / d` per lane, worked out at the first leaf (most packets of a
+    /// camera miss everything and never need it).
+    inv_dir: OnceCell<[[f32; PACKET]; 3]>,
     /// Per axis, the index into `Boxes8::b` of the plane every ray meets
     /// first (the far one is `near ^ 1`).
     near: [usize; 3],
     o_lo: [f32; 3],
     o_hi: [f32; 3],
+    d_lo: [f32; 3],
+    d_hi: [f32; 3],
     inv_lo: [f32; 3],
     inv_hi: [f32; 3],
 }
@@ -69,30 +74,35 @@ impl Packet {
                 rays.d[a][lane] = d[a];
             }
         }
-        // `Vec3::recip`'s division, a whole axis at a time (vectorised).
-        let inv_dir = rays.d.map(|axis| axis.map(|d| 1.0 / d));
         let mut near = [0; 3];
         let (mut o_lo, mut o_hi) = ([0.0; 3], [0.0; 3]);
+        let (mut d_lo, mut d_hi) = ([0.0; 3], [0.0; 3]);
         let (mut inv_lo, mut inv_hi) = ([0.0; 3], [0.0; 3]);
         for a in 0..3 {
-            let signs = inv_dir[a]
-                .iter()
-                .fold(0u32, |m, v| m | 1 << (v.to_bits() >> 31));
-            let finite = inv_dir[a].iter().chain(&rays.o[a]).all(|v| v.is_finite());
-            if signs == 3 || !finite {
+            // No early exits: whole-axis folds vectorise.
+            let usable = (rays.o[a].iter().fold(true, |f, v| f & v.is_finite()))
+                & rays.d[a].iter().fold(true, |f, v| f & !v.is_nan());
+            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
+            (d_lo[a], d_hi[a]) = range(&rays.d[a]);
+            // `x ↦ round(1 / x)` is monotone (decreasing) on each side of
+            // zero: when the signs agree, the inverses' range is that of the
+            // range's ends, and they are all finite when those two are.
+            (inv_lo[a], inv_hi[a]) = (1.0 / d_hi[a], 1.0 / d_lo[a]);
+            let mixed = d_lo[a] < 0.0 && d_hi[a] > 0.0;
+            if !usable || mixed || !inv_lo[a].is_finite() || !inv_hi[a].is_finite() {
                 return None;
             }
-            near[a] = 2 * a + (signs == 2) as usize;
-            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
-            (inv_lo[a], inv_hi[a]) = range(&inv_dir[a]);
+            near[a] = 2 * a + (d_hi[a] < 0.0) as usize;
         }
         Some(Packet {
             active,
             rays,
-            inv_dir,
+            inv_dir: OnceCell::new(),
             near,
             o_lo,
             o_hi,
+            d_lo,
+            d_hi,
             inv_lo,
             inv_hi,
         })
@@ -111,7 +121,14 @@ impl Packet {
     /// The rays' inverse directions (`1 / d`, per axis and lane) and, per
     /// axis, the index into `Boxes8::b` of the plane they all meet first.
     pub(super) fn slabs(&self) -> (&[[f32; PACKET]; 3], [usize; 3]) {
-        (&self.inv_dir, self.near)
+        (self.inv_dir(), self.near)
+    }
+
+    /// `1 / d` per axis and lane (`Vec3::recip`'s division, a whole axis
+    /// at a time).
+    #[inline(always)]
+    fn inv_dir(&self) -> &[[f32; PACKET]; 3] {
+        (self.inv_dir).get_or_init(|| self.rays.d.map(|axis| axis.map(|d| 1.0 / d)))
     }
 
     /// Smallest and largest origin coordinate on `axis` over the rays.
@@ -122,7 +139,7 @@ impl Packet {
     /// Smallest and largest direction component on `axis` over the rays
     /// (never NaN nor zero: `new` refuses those).
     pub fn dir_range(&self, axis: usize) -> (f32, f32) {
-        range(&self.rays.d[axis])
+        (self.d_lo[axis], self.d_hi[axis])
     }
 
     /// Bit `i` set when some ray of the packet may meet box `i` on
@@ -186,12 +203,12 @@ impl Packet {
     fn rays_in_box(&self, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
         let mut lo = [0.0f32; PACKET];
         let mut hi = *bound;
-        for a in 0..3 {
+        for (a, inv) in self.inv_dir().iter().enumerate() {
             let nb = boxes.b[self.near[a]][lane];
             let fb = boxes.b[self.near[a] ^ 1][lane];
             for r in 0..PACKET {
-                let n = (nb - self.rays.o[a][r]) * self.inv_dir[a][r];
-                let f = (fb - self.rays.o[a][r]) * self.inv_dir[a][r];
+                let n = (nb - self.rays.o[a][r]) * inv[r];
+                let f = (fb - self.rays.o[a][r]) * inv[r];
                 lo[r] = max_of(n, lo[r]);
                 hi[r] = min_of(f, hi[r]);
             }
@@ -545,6 +562,69 @@ mod tests {
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx2_frustum(p: &Packet, b: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
         <Avx2 as PacketKernel>::frustum_boxes(p, b, t_max, near)
+    }
+
+    /// `Packet::new` refuses exactly the packets whose inverse directions
+    /// (`1 / d`, lane by lane) mix signs on an axis or are not finite, and
+    /// its inverse ranges are those of the lanes' inverses; over awkward
+    /// components: zeros of both signs, infinities, NaN, numbers whose
+    /// inverse overflows.
+    #[test]
+    fn packets_refuse_and_bound_inverse_directions_as_lane_by_lane() {
+        let mut rng = Rng(0x94D049BB133111EB);
+        let awkward = [
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            1e-39,
+            -1e-39,
+        ];
+        let (mut kept, mut refused) = (0, 0);
+        for round in 0..20000 {
+            let base = rng.vec(-1.0, 1.0);
+            let dirs: Vec<Vec3> = (0..PACKET)
+                .map(|_| {
+                    let mut d = base + rng.vec(-0.1, 0.1);
+                    if rng.f(0.0, 1.0) < 0.02 {
+                        d[(rng.f(0.0, 3.0) as usize).min(2)] =
+                            awkward[(rng.f(0.0, 7.0) as usize).min(6)];
+                    }
+                    d
+                })
+                .collect();
+            let active = if round % 2 == 0 { 0xFFFF } else { 0x0FF0 };
+            let lanes: Vec<Vec3> = (0..PACKET)
+                .map(|i| {
+                    if active >> i & 1 == 1 {
+                        dirs[i]
+                    } else {
+                        dirs[4]
+                    }
+                })
+                .collect();
+            let inv: Vec<Vec3> = lanes.iter().map(|d| d.recip()).collect();
+            let usable = (0..3).all(|a| {
+                let signs = inv.iter().fold(0, |m, v| m | 1 << (v[a].to_bits() >> 31));
+                signs != 3 && inv.iter().all(|v| v[a].is_finite())
+            });
+            let got = Packet::new(active, |i| (Vec3::ZERO, dirs[i]));
+            assert_eq!(got.is_some(), usable, "round {round}");
+            let Some(p) = got else {
+                refused += 1;
+                continue;
+            };
+            kept += 1;
+            for a in 0..3 {
+                let lo = inv.iter().map(|v| v[a]).fold(f32::INFINITY, f32::min);
+                let hi = inv.iter().map(|v| v[a]).fold(f32::NEG_INFINITY, f32::max);
+                assert_eq!((p.inv_lo[a], p.inv_hi[a]), (lo, hi), "round {round}");
+                let want: Vec<u32> = inv.iter().map(|v| v[a].to_bits()).collect();
+                assert_eq!(p.inv_dir()[a].map(f32::to_bits).to_vec(), want);
+            }
+        }
+        assert!(kept > 5000 && refused > 1000, "{kept} {refused}");
     }
 
     /// Every ray's own slab test (the single-ray kernel) passing a box
