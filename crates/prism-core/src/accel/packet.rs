@@ -17,7 +17,13 @@
 
 use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
+#[cfg(target_arch = "x86_64")]
+use super::{
+    ray_lanes512::{has_avx512, Avx512},
+    simd::Avx2,
+};
 use glam::Vec3;
+use std::cell::OnceCell;
 
 /// Rays in a packet.
 pub const PACKET: usize = 16;
@@ -30,12 +36,16 @@ pub struct Packet {
     active: u32,
     /// Origins and directions, in lanes (also the leaf test's input).
     rays: Rays16,
-    inv_dir: [[f32; PACKET]; 3],
+    /// `1 / d` per lane, worked out at the first leaf (most packets of a
+    /// camera miss everything and never need it).
+    inv_dir: OnceCell<[[f32; PACKET]; 3]>,
     /// Per axis, the index into `Boxes8::b` of the plane every ray meets
     /// first (the far one is `near ^ 1`).
     near: [usize; 3],
     o_lo: [f32; 3],
     o_hi: [f32; 3],
+    d_lo: [f32; 3],
+    d_hi: [f32; 3],
     inv_lo: [f32; 3],
     inv_hi: [f32; 3],
 }
@@ -44,6 +54,7 @@ impl Packet {
     /// The rays `ray(i)` (origin, direction) of the lanes set in `active`
     /// (nonzero, below `1 << PACKET`); `None` when their direction signs
     /// differ on some axis or an inverse direction is not finite.
+    #[inline(always)]
     pub fn new(active: u32, ray: impl Fn(usize) -> (Vec3, Vec3)) -> Option<Packet> {
         if active == 0 || active >> PACKET != 0 {
             return None;
@@ -63,30 +74,35 @@ impl Packet {
                 rays.d[a][lane] = d[a];
             }
         }
-        // `Vec3::recip`'s division, a whole axis at a time (vectorised).
-        let inv_dir = rays.d.map(|axis| axis.map(|d| 1.0 / d));
         let mut near = [0; 3];
         let (mut o_lo, mut o_hi) = ([0.0; 3], [0.0; 3]);
+        let (mut d_lo, mut d_hi) = ([0.0; 3], [0.0; 3]);
         let (mut inv_lo, mut inv_hi) = ([0.0; 3], [0.0; 3]);
         for a in 0..3 {
-            let signs = inv_dir[a]
-                .iter()
-                .fold(0u32, |m, v| m | 1 << (v.to_bits() >> 31));
-            let finite = inv_dir[a].iter().chain(&rays.o[a]).all(|v| v.is_finite());
-            if signs == 3 || !finite {
+            // No early exits: whole-axis folds vectorise.
+            let usable = (rays.o[a].iter().fold(true, |f, v| f & v.is_finite()))
+                & rays.d[a].iter().fold(true, |f, v| f & !v.is_nan());
+            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
+            (d_lo[a], d_hi[a]) = range(&rays.d[a]);
+            // `x ↦ round(1 / x)` is monotone (decreasing) on each side of
+            // zero: when the signs agree, the inverses' range is that of the
+            // range's ends, and they are all finite when those two are.
+            (inv_lo[a], inv_hi[a]) = (1.0 / d_hi[a], 1.0 / d_lo[a]);
+            let mixed = d_lo[a] < 0.0 && d_hi[a] > 0.0;
+            if !usable || mixed || !inv_lo[a].is_finite() || !inv_hi[a].is_finite() {
                 return None;
             }
-            near[a] = 2 * a + (signs == 2) as usize;
-            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
-            (inv_lo[a], inv_hi[a]) = range(&inv_dir[a]);
+            near[a] = 2 * a + (d_hi[a] < 0.0) as usize;
         }
         Some(Packet {
             active,
             rays,
-            inv_dir,
+            inv_dir: OnceCell::new(),
             near,
             o_lo,
             o_hi,
+            d_lo,
+            d_hi,
             inv_lo,
             inv_hi,
         })
@@ -102,6 +118,19 @@ impl Packet {
         &self.rays
     }
 
+    /// The rays' inverse directions (`1 / d`, per axis and lane) and, per
+    /// axis, the index into `Boxes8::b` of the plane they all meet first.
+    pub(super) fn slabs(&self) -> (&[[f32; PACKET]; 3], [usize; 3]) {
+        (self.inv_dir(), self.near)
+    }
+
+    /// `1 / d` per axis and lane (`Vec3::recip`'s division, a whole axis
+    /// at a time).
+    #[inline(always)]
+    fn inv_dir(&self) -> &[[f32; PACKET]; 3] {
+        (self.inv_dir).get_or_init(|| self.rays.d.map(|axis| axis.map(|d| 1.0 / d)))
+    }
+
     /// Smallest and largest origin coordinate on `axis` over the rays.
     pub fn origin_range(&self, axis: usize) -> (f32, f32) {
         (self.o_lo[axis], self.o_hi[axis])
@@ -110,7 +139,7 @@ impl Packet {
     /// Smallest and largest direction component on `axis` over the rays
     /// (never NaN nor zero: `new` refuses those).
     pub fn dir_range(&self, axis: usize) -> (f32, f32) {
-        range(&self.rays.d[axis])
+        (self.d_lo[axis], self.d_hi[axis])
     }
 
     /// Bit `i` set when some ray of the packet may meet box `i` on
@@ -174,12 +203,12 @@ impl Packet {
     fn rays_in_box(&self, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
         let mut lo = [0.0f32; PACKET];
         let mut hi = *bound;
-        for a in 0..3 {
+        for (a, inv) in self.inv_dir().iter().enumerate() {
             let nb = boxes.b[self.near[a]][lane];
             let fb = boxes.b[self.near[a] ^ 1][lane];
             for r in 0..PACKET {
-                let n = (nb - self.rays.o[a][r]) * self.inv_dir[a][r];
-                let f = (fb - self.rays.o[a][r]) * self.inv_dir[a][r];
+                let n = (nb - self.rays.o[a][r]) * inv[r];
+                let f = (fb - self.rays.o[a][r]) * inv[r];
                 lo[r] = max_of(n, lo[r]);
                 hi[r] = min_of(f, hi[r]);
             }
@@ -254,7 +283,7 @@ fn min_of(candidate: f32, acc: f32) -> f32 {
 pub trait PacketVisitor {
     /// Tests `order[start..start + count]` against the rays set in `rays`
     /// and lowers their `bound`s to their closest hits so far.
-    fn leaf<K: RayLanesKernel>(
+    fn leaf<K: PacketKernel>(
         &mut self,
         start: u32,
         count: u32,
@@ -273,6 +302,94 @@ struct Waiting {
     lane: u32,
 }
 
+/// The packet traversal's kernels: the leaf tests of `RayLanesKernel` and
+/// the exact test of the packet's rays against one box.
+pub trait PacketKernel: RayLanesKernel {
+    /// `Packet::rays_in_box`: bit `r` set when ray `r` of the packet meets
+    /// box `lane` of `boxes` before `bound[r]`, with the single-ray slab
+    /// test's operations.
+    #[inline(always)]
+    fn rays_in_box(packet: &Packet, boxes: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
+        packet.rays_in_box(boxes, lane, bound)
+    }
+
+    /// `Packet::frustum_boxes` (the same operations).
+    #[inline(always)]
+    fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        packet.frustum_boxes(boxes, t_max, near)
+    }
+
+    /// Passes of `triangle_rays` a triangle takes for the rays set in
+    /// `rays`: one per eight-ray half with a ray to test.
+    #[inline(always)]
+    fn ray_passes(rays: u32) -> u32 {
+        (rays & 0xFF != 0) as u32 + (rays >> 8 != 0) as u32
+    }
+}
+
+impl PacketKernel for Portable {}
+
+#[cfg(target_arch = "x86_64")]
+impl PacketKernel for Avx2 {
+    #[inline(always)]
+    fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        // SAFETY: only reached from `avx2,fma` functions entered after
+        // run-time detection.
+        unsafe { frustum_avx::boxes(packet, boxes, t_max, near) }
+    }
+}
+
+/// `Packet::frustum_boxes` in AVX registers, operation for operation (the
+/// compiler's version of the portable code builds the bit mask lane by
+/// lane).
+#[cfg(target_arch = "x86_64")]
+pub(super) mod frustum_avx {
+    use super::{Boxes8, Packet, FAR_SCALE, LANES};
+    use std::arch::x86_64::*;
+
+    /// Callers must have AVX enabled.
+    #[inline(always)]
+    pub(in crate::accel) unsafe fn boxes(
+        packet: &Packet,
+        boxes: &Boxes8,
+        t_max: f32,
+        near: &mut [f32; LANES],
+    ) -> u32 {
+        let shared = packet.o_lo == packet.o_hi;
+        let mut lo = _mm256_setzero_ps();
+        let mut hi = _mm256_set1_ps(t_max);
+        for a in 0..3 {
+            let (il, ih) = (
+                _mm256_set1_ps(packet.inv_lo[a]),
+                _mm256_set1_ps(packet.inv_hi[a]),
+            );
+            let (ol, oh) = (
+                _mm256_set1_ps(packet.o_lo[a]),
+                _mm256_set1_ps(packet.o_hi[a]),
+            );
+            let nb = _mm256_loadu_ps(boxes.b[packet.near[a]].as_ptr());
+            let fb = _mm256_loadu_ps(boxes.b[packet.near[a] ^ 1].as_ptr());
+            // `min_of(c, acc)` and `max_of(c, acc)` are `min_ps(c, acc)`
+            // and `max_ps(c, acc)`: both keep `acc` on NaN or equality.
+            let (n0, f0) = (_mm256_sub_ps(nb, oh), _mm256_sub_ps(fb, oh));
+            let mut n = _mm256_min_ps(_mm256_mul_ps(n0, il), _mm256_mul_ps(n0, ih));
+            let mut f = _mm256_max_ps(_mm256_mul_ps(f0, il), _mm256_mul_ps(f0, ih));
+            if !shared {
+                let (n1, f1) = (_mm256_sub_ps(nb, ol), _mm256_sub_ps(fb, ol));
+                let n_ol = _mm256_min_ps(_mm256_mul_ps(n1, il), _mm256_mul_ps(n1, ih));
+                let f_ol = _mm256_max_ps(_mm256_mul_ps(f1, il), _mm256_mul_ps(f1, ih));
+                n = _mm256_min_ps(n, n_ol);
+                f = _mm256_max_ps(f, f_ol);
+            }
+            lo = _mm256_max_ps(n, lo);
+            hi = _mm256_min_ps(f, hi);
+        }
+        _mm256_storeu_ps(near.as_mut_ptr(), lo);
+        let far = _mm256_mul_ps(hi, _mm256_set1_ps(FAR_SCALE));
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lo, far)) as u32
+    }
+}
+
 impl Bvh {
     /// Shows every ray of `packet` every leaf whose box it meets before its
     /// `bound` (initially each ray's `t_max`, then what the visitor leaves
@@ -284,6 +401,11 @@ impl Bvh {
         visitor: &mut impl PacketVisitor,
     ) {
         #[cfg(target_arch = "x86_64")]
+        if has_avx512() {
+            // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
+            return unsafe { self.closest_packet_avx512(packet, bound, visitor) };
+        }
+        #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_packet_avx2(packet, bound, visitor) };
@@ -291,14 +413,15 @@ impl Bvh {
         self.closest_packet_with::<Portable>(packet, bound, visitor)
     }
 
-    #[cfg(test)]
-    pub(crate) fn closest_packet_portable(
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn closest_packet_avx512(
         &self,
         packet: &Packet,
         bound: &mut [f32; PACKET],
         visitor: &mut impl PacketVisitor,
     ) {
-        self.closest_packet_with::<Portable>(packet, bound, visitor)
+        self.closest_packet_with::<Avx512>(packet, bound, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -309,11 +432,13 @@ impl Bvh {
         bound: &mut [f32; PACKET],
         visitor: &mut impl PacketVisitor,
     ) {
-        self.closest_packet_with::<super::simd::Avx2>(packet, bound, visitor)
+        self.closest_packet_with::<Avx2>(packet, bound, visitor)
     }
 
+    /// `closest_packet` through the kernels `K`, inlined into the caller
+    /// (which has enabled the CPU features `K` needs).
     #[inline(always)]
-    fn closest_packet_with<K: RayLanesKernel>(
+    pub(crate) fn closest_packet_with<K: PacketKernel>(
         &self,
         packet: &Packet,
         bound: &mut [f32; PACKET],
@@ -331,7 +456,7 @@ impl Bvh {
                 let rays = match at_box {
                     Some((node, lane)) => {
                         let (boxes, _, _) = self.node_parts(node);
-                        packet.rays_in_box(boxes, lane as usize, bound)
+                        K::rays_in_box(packet, boxes, lane as usize, bound)
                     }
                     None => packet.active,
                 };
@@ -342,7 +467,7 @@ impl Bvh {
             } else {
                 let (boxes, child, valid) = self.node_parts(at);
                 let mut near = [0.0; LANES];
-                let mut mask = packet.frustum_boxes(boxes, widest, &mut near) & valid;
+                let mut mask = K::frustum_boxes(packet, boxes, widest, &mut near) & valid;
                 if mask != 0 {
                     let node = at;
                     let first = mask.trailing_zeros();
@@ -433,9 +558,79 @@ mod tests {
         assert_eq!(p.near, [0, 3, 5]);
     }
 
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn avx2_frustum(p: &Packet, b: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
+        <Avx2 as PacketKernel>::frustum_boxes(p, b, t_max, near)
+    }
+
+    /// `Packet::new` refuses exactly the packets whose inverse directions
+    /// (`1 / d`, lane by lane) mix signs on an axis or are not finite, and
+    /// its inverse ranges are those of the lanes' inverses; over awkward
+    /// components: zeros of both signs, infinities, NaN, numbers whose
+    /// inverse overflows.
+    #[test]
+    fn packets_refuse_and_bound_inverse_directions_as_lane_by_lane() {
+        let mut rng = Rng(0x94D049BB133111EB);
+        let awkward = [
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            1e-39,
+            -1e-39,
+        ];
+        let (mut kept, mut refused) = (0, 0);
+        for round in 0..20000 {
+            let base = rng.vec(-1.0, 1.0);
+            let dirs: Vec<Vec3> = (0..PACKET)
+                .map(|_| {
+                    let mut d = base + rng.vec(-0.1, 0.1);
+                    if rng.f(0.0, 1.0) < 0.02 {
+                        d[(rng.f(0.0, 3.0) as usize).min(2)] =
+                            awkward[(rng.f(0.0, 7.0) as usize).min(6)];
+                    }
+                    d
+                })
+                .collect();
+            let active = if round % 2 == 0 { 0xFFFF } else { 0x0FF0 };
+            let lanes: Vec<Vec3> = (0..PACKET)
+                .map(|i| {
+                    if active >> i & 1 == 1 {
+                        dirs[i]
+                    } else {
+                        dirs[4]
+                    }
+                })
+                .collect();
+            let inv: Vec<Vec3> = lanes.iter().map(|d| d.recip()).collect();
+            let usable = (0..3).all(|a| {
+                let signs = inv.iter().fold(0, |m, v| m | 1 << (v[a].to_bits() >> 31));
+                signs != 3 && inv.iter().all(|v| v[a].is_finite())
+            });
+            let got = Packet::new(active, |i| (Vec3::ZERO, dirs[i]));
+            assert_eq!(got.is_some(), usable, "round {round}");
+            let Some(p) = got else {
+                refused += 1;
+                continue;
+            };
+            kept += 1;
+            for a in 0..3 {
+                let lo = inv.iter().map(|v| v[a]).fold(f32::INFINITY, f32::min);
+                let hi = inv.iter().map(|v| v[a]).fold(f32::NEG_INFINITY, f32::max);
+                assert_eq!((p.inv_lo[a], p.inv_hi[a]), (lo, hi), "round {round}");
+                let want: Vec<u32> = inv.iter().map(|v| v[a].to_bits()).collect();
+                assert_eq!(p.inv_dir()[a].map(f32::to_bits).to_vec(), want);
+            }
+        }
+        assert!(kept > 5000 && refused > 1000, "{kept} {refused}");
+    }
+
     /// Every ray's own slab test (the single-ray kernel) passing a box
-    /// implies the packet's frustum test passes it, entering no later;
-    /// and `rays_in_box` is exactly the single-ray test, ray by ray.
+    /// implies the packet's frustum test passes it, entering no later
+    /// (and the AVX version of the frustum test is the portable one, bit for
+    /// bit); `rays_in_box` is exactly the single-ray test, ray by ray.
     #[test]
     fn the_frustum_test_bounds_every_rays_own_box_test() {
         let mut rng = Rng(0x2545F4914F6CDD1D);
@@ -472,6 +667,14 @@ mod tests {
             let widest = p.widest(&bound);
             let mut frustum_near = [0.0; LANES];
             let frustum = p.frustum_boxes(&boxes, widest, &mut frustum_near);
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                let mut avx_near = [0.0; LANES];
+                // SAFETY: the CPU has AVX2 and FMA.
+                let avx = unsafe { avx2_frustum(&p, &boxes, widest, &mut avx_near) };
+                assert_eq!(avx, frustum, "round {round}");
+                assert_eq!(avx_near.map(f32::to_bits), frustum_near.map(f32::to_bits));
+            }
             for (r, &(o, d)) in rays.iter().enumerate() {
                 let mut near = [0.0; LANES];
                 let own = Portable::boxes(&boxes, &RayBoxes::new(o, d), bound[r], &mut near);
