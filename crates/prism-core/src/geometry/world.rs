@@ -161,10 +161,13 @@ const TRIANGLE_LEAVES: LeafCost = LeafCost {
     block_cost: 2.0,
 };
 
-/// Analytic shapes one at a time, each dearer than a node visit.
+/// Analytic shapes one at a time, each about two node visits' worth (its
+/// ball or axis test and crossings are f64 work): against 1.0, SPD gears,
+/// lattice and rings measured 9 %, 3 % and 2 % fewer instructions per
+/// frame, tree 3 % more.
 const SHAPE_LEAVES: LeafCost = LeafCost {
     block: 1,
-    block_cost: 1.0,
+    block_cost: 2.2,
 };
 
 /// Spheres four at a time: their balls, tested four to a pass, are exact,
