@@ -218,6 +218,7 @@ impl PackedTriangles {
     /// The full hit record. The point is the barycentric combination of the
     /// vertices (not `o + t·d`), so its error bound (pbrt-v4 6.8.4) depends
     /// on the triangle's coordinates only, not on how far the ray came.
+    #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
         let [v1, v2, v3] = self.vertices(tri);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
