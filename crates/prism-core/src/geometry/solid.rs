@@ -86,7 +86,13 @@ enum Placement {
     /// line reaches the unit sphere by a shift and one scale. (Solving in
     /// world space instead, on the world radius, measured 50% slower on
     /// SPD shells here, for reasons not pinned down.)
-    Round { center: DVec3, inv_radius: f64 },
+    Round {
+        center: DVec3,
+        inv_radius: f64,
+        /// `1 / inv_radius` (not the matrix's radius: the hit records and
+        /// the hull keep what they computed before it was stored).
+        radius: f64,
+    },
     /// No rotation or shear: object space is a scale and an offset per axis,
     /// which gives bit for bit what the full transform gives (its other
     /// terms are products with exact zeros).
@@ -99,9 +105,11 @@ impl Placement {
     fn of(kind: &SolidKind, to_world: &DMat4, to_object: &DMat4) -> Placement {
         if *kind == SolidKind::Sphere {
             if let Some(radius) = similarity_scale(DMat3::from_mat4(*to_world)) {
+                let inv_radius = 1.0 / radius;
                 return Placement::Round {
                     center: to_world.w_axis.truncate(),
-                    inv_radius: 1.0 / radius,
+                    inv_radius,
+                    radius: 1.0 / inv_radius,
                 };
             }
         }
@@ -334,8 +342,8 @@ impl Solid {
     /// Tori keep an infinite ball (no rejection): their quartic's roots are
     /// not held to the few-ulp accuracy `may_cross` relies on.
     fn world_hull(&self) -> Hull {
-        if let Placement::Round { center, inv_radius } = self.placement {
-            return Hull::ball(center, 1.0 / inv_radius);
+        if let Placement::Round { center, radius, .. } = self.placement {
+            return Hull::ball(center, radius);
         }
         if matches!(self.kind, SolidKind::Torus(_)) {
             return Hull::EVERYWHERE;
@@ -462,9 +470,9 @@ impl Solid {
     #[inline]
     pub fn crossings(&self, o: DVec3, d: DVec3) -> Crossings {
         match self.placement {
-            Placement::Round { center, inv_radius } => {
-                self.object_crossings((o - center) * inv_radius, d * inv_radius)
-            }
+            Placement::Round {
+                center, inv_radius, ..
+            } => self.object_crossings((o - center) * inv_radius, d * inv_radius),
             Placement::Aligned { scale, offset } => {
                 self.object_crossings(o * scale + offset, d * scale)
             }
@@ -513,8 +521,8 @@ impl Solid {
     /// The world-space surface point of crossing `c` of the line `o + t·d`;
     /// its texture coordinate only `with_uv` (zero otherwise).
     pub fn surface(&self, o: DVec3, d: DVec3, c: Crossing, with_uv: bool) -> WorldSurface {
-        if let (Placement::Round { center, inv_radius }, false) = (&self.placement, with_uv) {
-            return self.round_surface(*center, 1.0 / inv_radius, o + c.t * d);
+        if let (Placement::Round { center, radius, .. }, false) = (&self.placement, with_uv) {
+            return self.round_surface(*center, *radius, o + c.t * d);
         }
         let oc = self.to_object.transform_point3(o);
         let dc = self.to_object.transform_vector3(d);

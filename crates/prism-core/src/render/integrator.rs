@@ -211,7 +211,12 @@ impl<'a> Whitted<'a> {
             st.stats.shadow += 1;
             sum += self.transmittance(slot, &Ray::new(origin, dir), t_max, st.occluders);
         }
-        sum / n as f32
+        // One ray (the common case) needs no division.
+        if n == 1 {
+            sum
+        } else {
+            sum / n as f32
+        }
     }
 
     /// The shadow ray's transmittance, the last occluder of its `slot`

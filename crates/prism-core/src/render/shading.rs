@@ -72,7 +72,10 @@ pub fn light_response(
 /// `1 / (ca + la·d + qa·d²)`, or 1 when that denominator is not positive.
 pub fn attenuation(constant: f64, linear: f64, quadratic: f64, dist: f64) -> f64 {
     let denom = constant + linear * dist + quadratic * dist * dist;
-    if denom > 0.0 {
+    // Unattenuated lights (the common case) skip the division: 1 / 1 = 1.
+    if denom == 1.0 {
+        1.0
+    } else if denom > 0.0 {
         1.0 / denom
     } else {
         1.0
