@@ -10,6 +10,7 @@
 //! * `csg`: interval classification on closed operands; thin geometry inside
 //!   a CSG node is no operand and renders as ordinary primitives.
 //! * `error`: pbrt-v4 style error bounds and offset ray origins.
+//! * `ball_lanes`: the shapes' bounding balls, tested four at a time.
 //! * `world`: the queries, through `crate::accel::Bvh`.
 
 mod aabb;
