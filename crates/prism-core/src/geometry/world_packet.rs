@@ -156,11 +156,7 @@ impl World {
     /// nearer origin and a larger component, and rounding is monotone.
     #[inline(always)]
     fn all_start_near(&self, packet: &Packet) -> bool {
-        if self.bounds.is_empty() {
-            return false;
-        }
-        let (lo, hi) = (self.bounds.min, self.bounds.max);
-        let diag = (hi - lo).length();
+        let (lo, hi, diag) = (self.bounds.min, self.bounds.max, self.near_diag);
         let near = |a: usize| {
             let (o_lo, o_hi) = packet.origin_range(a);
             let (d_lo, d_hi) = packet.dir_range(a);
@@ -171,11 +167,9 @@ impl World {
     }
 
     /// `none_moved` by f64 arithmetic: the rays' direction signs agree
-    /// (`Packet::new` checked), so each ray's
-    /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
-    /// rays' direction signs agree (`Packet::new` checked), so each ray's
-    /// entry distance `(plane - o) · (1 / d)` into the bounds is, with
-    /// `prepare`'s own operations (rounding is monotone), at most the
+    /// (`Packet::new` checked), so each ray's entry distance
+    /// `(plane - o) · (1 / d)` into the bounds is, with `prepare`'s own
+    /// operations (rounding is monotone), at most the
     /// largest over the corners of the packet's origin and direction ranges.
     fn none_moved_exactly(&self, packet: &Packet) -> bool {
         if self.bounds.is_empty() {
