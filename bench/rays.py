@@ -7,7 +7,8 @@ rays each) on the peer meshes (../shared/peers/gen_meshes.py writes them to
 round so the machine's noise hits both alike, and prints the median of the
 paired ratios prism/Embree (Mrays/s, build time) and checks that hit counts
 and hit-distance sums agree. Coherent camera rays: prism's 16-ray packets
-over 4x4 pixel tiles (`primary_packets`, `World::intersect_packet`) against
+over 4x4 pixel tiles (`primary_packets`, `World::closest_hit_packet`; and
+`primary_packets_full`, `World::intersect_packet`, with hit records) against
 Embree's `rtcIntersect16` with the coherent context on the same tiles.
 
 usage: bench/rays.py [--meshes ico80k ico1m soup100k] [--threads 1 2]
@@ -34,9 +35,11 @@ PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
 # `incoherent` time `World::closest_hit` (distance, primitive, barycentrics:
 # what rtcIntersect1 returns), the `_full` sets `World::intersect`, which also
 # builds the renderer's hit record; `primary_packets` is
-# `World::intersect_packet` (hit records included) against rtcIntersect16.
+# `World::closest_hit_packet` and `primary_packets_full` `World::intersect_packet`
+# (hit records included), both against rtcIntersect16.
 PRISM_SETS = {"primary": "primary", "incoherent": "incoherent", "primary_full": "primary",
-              "incoherent_full": "incoherent", "primary_packets": "packets"}
+              "incoherent_full": "incoherent", "primary_packets": "packets",
+              "primary_packets_full": "packets"}
 
 
 def build():
@@ -110,15 +113,16 @@ def main():
             # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
             # (World::intersect_packet) against Embree's rtcIntersect16 with the
             # coherent context on the same tiles, and against prism's single rays.
-            pp = "primary_packets"
-            pk = statistics.median(p[pp]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
-            pkm = statistics.median(p[pp]["mrays"] for _, p in pairs)
-            ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
-            gain = statistics.median(p[pp]["mrays"] / p["primary_full"]["mrays"] for _, p in pairs)
-            e, p = pairs[-1]
-            print(f"| {m} | {t} | primary packets (with hit records) vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
-                  f"{p[pp]['hits']} / {e['packets']['hits']} | {p[pp]['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
-            print(f"| {m} | {t} | prism packets / prism single rays with hit record | | | {gain:.2f} | | |")
+            for pp in ("primary_packets", "primary_packets_full"):
+                pk = statistics.median(p[pp]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
+                pkm = statistics.median(p[pp]["mrays"] for _, p in pairs)
+                ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
+                e, p = pairs[-1]
+                label = "primary packets" + (", with hit records" if pp.endswith("_full") else "")
+                print(f"| {m} | {t} | {label} vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
+                      f"{p[pp]['hits']} / {e['packets']['hits']} | {p[pp]['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
+            gain = statistics.median(p["primary_packets"]["mrays"] / p["primary"]["mrays"] for _, p in pairs)
+            print(f"| {m} | {t} | prism packets / prism single rays (lean) | | | {gain:.2f} | | |")
             builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
                            statistics.median(e["build"] for e, _ in pairs),
                            statistics.median(p["build"] / e["build"] for e, p in pairs)))

@@ -10,15 +10,16 @@
 //! time `World::intersect`, which also builds the renderer's hit record
 //! (point, interpolated normal, texture coordinate, error bound, material).
 //! `primary_packets` casts the primary rays in 4×4 pixel tiles through
-//! `World::intersect_packet` (sixteen rays a packet, full hit records), as
-//! Embree's `rtcIntersect16` coherent packets do.
+//! `World::closest_hit_packet` (sixteen rays a packet), as Embree's
+//! `rtcIntersect16` coherent packets do; `primary_packets_full` through
+//! `World::intersect_packet`, with the renderer's hit records.
 
 use glam::Vec3;
 use prism_bench::{
     incoherent_rays, parse_args, per_ray, primary_rays, run_sets, tile_order, RaySet,
 };
 use prism_core::accel::PACKET;
-use prism_core::geometry::{Ray, SurfaceHit, World};
+use prism_core::geometry::{Hit, Ray, SurfaceHit, World};
 use prism_core::reader::{load, LoadOptions};
 
 fn main() {
@@ -55,17 +56,19 @@ fn main() {
     let full = |w: &World, rays: &[Ray]| {
         per_ray(w, rays, |w, r| w.intersect(r, f32::INFINITY).map(|h| h.t))
     };
-    let packets = |w: &World, rays: &[Ray]| {
-        let mut out: [Option<SurfaceHit>; PACKET] = [None; PACKET];
-        let mut sum = (0, 0.0);
-        for packet in rays.chunks(PACKET) {
-            let out = &mut out[..packet.len()];
-            w.intersect_packet(packet, f32::INFINITY, out);
-            for h in out.iter().flatten() {
-                sum = (sum.0 + 1, sum.1 + h.t as f64);
-            }
-        }
-        sum
+    let packets_lean = |w: &World, rays: &[Ray]| {
+        per_packet(
+            rays,
+            |p, out| w.closest_hit_packet(p, f32::INFINITY, out),
+            |h: &Hit| h.t,
+        )
+    };
+    let packets_full = |w: &World, rays: &[Ray]| {
+        per_packet(
+            rays,
+            |p, out| w.intersect_packet(p, f32::INFINITY, out),
+            |h: &SurfaceHit| h.t,
+        )
     };
     let sets = [
         RaySet {
@@ -91,10 +94,33 @@ fn main() {
         RaySet {
             name: "primary_packets",
             rays: &tiled,
-            cast: &packets,
+            cast: &packets_lean,
+        },
+        RaySet {
+            name: "primary_packets_full",
+            rays: &tiled,
+            cast: &packets_full,
         },
     ];
     run_sets(&args, "prism", &sets, || {
         World::build(&scene, 0.0).expect("world")
     });
+}
+
+/// `(hits, sum of distances)` of `rays` cast sixteen at a time by `query`.
+fn per_packet<A: Copy>(
+    rays: &[Ray],
+    query: impl Fn(&[Ray], &mut [Option<A>]),
+    t: impl Fn(&A) -> f32,
+) -> (usize, f64) {
+    let mut out: [Option<A>; PACKET] = [None; PACKET];
+    let mut sum = (0, 0.0);
+    for packet in rays.chunks(PACKET) {
+        let out = &mut out[..packet.len()];
+        query(packet, out);
+        for h in out.iter().flatten() {
+            sum = (sum.0 + 1, sum.1 + t(h) as f64);
+        }
+    }
+    sum
 }

@@ -61,6 +61,16 @@ pub struct Hit {
 }
 
 impl Hit {
+    /// The hit `best` found for a query whose origin `prepare` moved by
+    /// `t_shift`; `None` when it found nothing.
+    fn of(best: &Closest, t_shift: f32) -> Option<Hit> {
+        (!matches!(best.found, Found::Nothing)).then_some(Hit {
+            t: best.t + t_shift,
+            found: best.found,
+            shifted: t_shift != 0.0,
+        })
+    }
+
     /// The triangle hit, as `(slot, alpha, beta)`: its number in the
     /// world's packed triangles and the barycentric weights of its second
     /// and third corners; `None` for analytic shapes.
@@ -585,12 +595,7 @@ impl World {
     #[inline]
     pub fn closest_hit(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let q = self.prepare(ray, t_max);
-        let best = self.search_closest(&q, false);
-        (!matches!(best.found, Found::Nothing)).then_some(Hit {
-            t: best.t + q.t_shift,
-            found: best.found,
-            shifted: q.t_shift != 0.0,
-        })
+        Hit::of(&self.search_closest(&q, false), q.t_shift)
     }
 
     /// The hit record of `hit`, which `closest_hit(ray, …)` returned: bit
@@ -610,6 +615,21 @@ impl World {
             found: hit.found,
         };
         (self.finish(&q, &best)).map(|s| SurfaceHit { t: hit.t, ..s })
+    }
+
+    /// The shape BVH's closest hit for `q`, starting from the triangles'
+    /// `best` (packets search the triangles first); `record` as in
+    /// `search_closest`.
+    fn shapes_after(&self, q: &Query, best: &Closest, record: bool) -> Closest {
+        let mut search = Search {
+            best: *best,
+            record,
+            ..Search::new(self, q, 0.0)
+        };
+        let shifted = Ray::new(q.o, q.d);
+        self.shape_bvh
+            .closest(&shifted, best.t, &mut OnShapes(&mut search));
+        search.best
     }
 
     /// Both BVHs' closest-hit traversals for the prepared ray `q`;

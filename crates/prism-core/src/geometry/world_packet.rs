@@ -16,7 +16,7 @@
 //! the analytic shapes are searched per ray after the triangles, as
 //! `intersect` does.
 
-use super::{Closest, Found, OnShapes, Query, Search, World};
+use super::{Closest, Found, Hit, Query, World};
 #[cfg(target_arch = "x86_64")]
 use crate::accel::ray_lanes512::{has_avx512, Avx512};
 #[cfg(target_arch = "x86_64")]
@@ -27,69 +27,130 @@ use crate::geometry::triangle::TriHit;
 use crate::geometry::{Ray, SurfaceHit};
 use glam::Vec3;
 
+/// What a packet query answers per ray: the renderer's hit record
+/// (`World::intersect`'s) or the lean hit (`World::closest_hit`'s).
+trait PacketAnswer: Sized {
+    /// The single-ray query, for rays the packet hands back.
+    fn single(world: &World, ray: &Ray, t_max: f32) -> Option<Self>;
+
+    /// The answer from the triangles' best for an unmoved ray: the shapes
+    /// are searched from it, then the hit is written out.
+    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self>;
+}
+
+impl PacketAnswer for SurfaceHit {
+    #[inline(always)]
+    fn single(world: &World, ray: &Ray, t_max: f32) -> Option<Self> {
+        world.intersect(ray, t_max)
+    }
+
+    /// A triangle's record is built straight from the best when there are
+    /// no shapes (`finish` would return the same record: it adds the ray's
+    /// shift, zero, to a positive distance).
+    #[inline(always)]
+    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self> {
+        if world.shapes.is_empty() {
+            return match best.found {
+                Found::Triangle(tri, hit) => Some(world.tris.surface(tri as usize, hit)),
+                _ => None,
+            };
+        }
+        let q = Query::unshifted(ray, t_max);
+        world.finish(&q, &world.shapes_after(&q, best, true))
+    }
+}
+
+impl PacketAnswer for Hit {
+    #[inline(always)]
+    fn single(world: &World, ray: &Ray, t_max: f32) -> Option<Self> {
+        world.closest_hit(ray, t_max)
+    }
+
+    #[inline(always)]
+    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self> {
+        let best = if world.shapes.is_empty() {
+            *best
+        } else {
+            world.shapes_after(&Query::unshifted(ray, t_max), best, false)
+        };
+        Hit::of(&best, 0.0)
+    }
+}
+
 impl World {
     /// `out[i] = self.intersect(&rays[i], t_max)` for every `i` below both
     /// lengths. Fastest when consecutive groups of sixteen rays are
     /// coherent (a 4×4 pixel tile of a pinhole camera).
     pub fn intersect_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+        self.packet_query(rays, t_max, out)
+    }
+
+    /// `out[i] = self.closest_hit(&rays[i], t_max)`, as `intersect_packet`
+    /// casts them: the like-for-like query of Embree's `rtcIntersect16`.
+    pub fn closest_hit_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<Hit>]) {
+        self.packet_query(rays, t_max, out)
+    }
+
+    #[inline(always)]
+    fn packet_query<A: PacketAnswer>(&self, rays: &[Ray], t_max: f32, out: &mut [Option<A>]) {
         #[cfg(target_arch = "x86_64")]
         if has_avx512() {
             // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
-            return unsafe { self.intersect_packet_avx512(rays, t_max, out) };
+            return unsafe { self.packet_query_avx512(rays, t_max, out) };
         }
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { self.intersect_packet_avx2(rays, t_max, out) };
+            return unsafe { self.packet_query_avx2(rays, t_max, out) };
         }
-        self.intersect_packet_with::<Portable>(rays, t_max, out)
+        self.packet_query_with::<Portable, A>(rays, t_max, out)
     }
 
-    /// `intersect_packet` compiled for AVX2: the packet's setup and hit
+    /// The packet query compiled for AVX2: the packet's setup and hit
     /// records as well as the traversal.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn intersect_packet_avx2(
+    unsafe fn packet_query_avx2<A: PacketAnswer>(
         &self,
         rays: &[Ray],
         t_max: f32,
-        out: &mut [Option<SurfaceHit>],
+        out: &mut [Option<A>],
     ) {
-        self.intersect_packet_with::<Avx2>(rays, t_max, out)
+        self.packet_query_with::<Avx2, A>(rays, t_max, out)
     }
 
-    /// `intersect_packet` with the AVX-512 packet kernels.
+    /// The packet query with the AVX-512 packet kernels.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn intersect_packet_avx512(
+    unsafe fn packet_query_avx512<A: PacketAnswer>(
         &self,
         rays: &[Ray],
         t_max: f32,
-        out: &mut [Option<SurfaceHit>],
+        out: &mut [Option<A>],
     ) {
-        self.intersect_packet_with::<Avx512>(rays, t_max, out)
+        self.packet_query_with::<Avx512, A>(rays, t_max, out)
     }
 
     #[inline(always)]
-    fn intersect_packet_with<K: PacketKernel>(
+    fn packet_query_with<K: PacketKernel, A: PacketAnswer>(
         &self,
         rays: &[Ray],
         t_max: f32,
-        out: &mut [Option<SurfaceHit>],
+        out: &mut [Option<A>],
     ) {
         for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
-            self.intersect_sixteen::<K>(rays, t_max, out);
+            self.intersect_sixteen::<K, A>(rays, t_max, out);
         }
     }
 
     /// At most sixteen rays (and as many answers); returns the rays handed
     /// back to `intersect` for an exact tie.
     #[inline(always)]
-    fn intersect_sixteen<K: PacketKernel>(
+    fn intersect_sixteen<K: PacketKernel, A: PacketAnswer>(
         &self,
         rays: &[Ray],
         t_max: f32,
-        out: &mut [Option<SurfaceHit>],
+        out: &mut [Option<A>],
     ) -> u32 {
         let n = rays.len().min(out.len()).min(PACKET);
         if n == 0 {
@@ -124,19 +185,19 @@ impl World {
             .closest_packet_with::<K>(&packet, &mut bound, &mut leaves);
         single |= leaves.ties;
         for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
-            if single >> i & 1 == 1 {
-                *out = self.intersect(ray, t_max);
+            *out = if single >> i & 1 == 1 {
+                A::single(self, ray, t_max)
             } else {
-                self.finish_unshifted(ray, t_max, &leaves.best[i], out);
-            }
+                A::from_best(self, ray, t_max, &leaves.best[i])
+            };
         }
         leaves.ties
     }
 
-    /// `out[i] = self.intersect(&rays[i], t_max)`, one ray at a time.
-    fn intersect_each(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
+    /// The single-ray query of every ray, one at a time.
+    fn intersect_each<A: PacketAnswer>(&self, rays: &[Ray], t_max: f32, out: &mut [Option<A>]) {
         for (ray, out) in rays.iter().zip(out) {
-            *out = self.intersect(ray, t_max);
+            *out = A::single(self, ray, t_max);
         }
     }
 
@@ -194,35 +255,6 @@ impl World {
         // `prepare` moves a ray only when its start exceeds `diag` (a NaN
         // here answers "maybe": the rays then go through `prepare`).
         start <= diag
-    }
-
-    /// The rest of `intersect` after the triangles, for a ray `prepare`
-    /// leaves where it is: the analytic shapes from the triangles' `best`,
-    /// then the hit record, written into `out`. A triangle's record is
-    /// written in place when there are no shapes (`finish` would return the
-    /// same record: it adds the ray's shift, zero, to a positive distance).
-    #[inline(always)]
-    fn finish_unshifted(
-        &self,
-        ray: &Ray,
-        t_max: f32,
-        best: &Closest,
-        out: &mut Option<SurfaceHit>,
-    ) {
-        if self.shapes.is_empty() {
-            *out = match best.found {
-                Found::Triangle(tri, hit) => Some(self.tris.surface(tri as usize, hit)),
-                _ => None,
-            };
-            return;
-        }
-        let q = Query::unshifted(ray, t_max);
-        let mut search = Search::new(self, &q, 0.0);
-        search.best = *best;
-        let bound = search.best.t;
-        self.shape_bvh
-            .closest(ray, bound, &mut OnShapes(&mut search));
-        *out = self.finish(&q, &search.best);
     }
 }
 
@@ -383,15 +415,15 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn avx2(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
-            w.intersect_sixteen::<Avx2>(rays, t, out)
+            w.intersect_sixteen::<Avx2, _>(rays, t, out)
         }
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx2,fma")]
         unsafe fn avx512(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
-            w.intersect_sixteen::<Avx512>(rays, t, out)
+            w.intersect_sixteen::<Avx512, _>(rays, t, out)
         }
         match kernels {
-            Kernels::Portable => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
+            Kernels::Portable => Some(w.intersect_sixteen::<Portable, _>(rays, t_max, out)),
             #[cfg(target_arch = "x86_64")]
             Kernels::Avx512 | Kernels::Best if has_avx512() => {
                 // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
@@ -403,20 +435,36 @@ mod tests {
                 Some(unsafe { avx2(w, rays, t_max, out) })
             }
             Kernels::Avx2 | Kernels::Avx512 => None,
-            Kernels::Best => Some(w.intersect_sixteen::<Portable>(rays, t_max, out)),
+            Kernels::Best => Some(w.intersect_sixteen::<Portable, _>(rays, t_max, out)),
         }
     }
 
     /// `intersect_packet` against `intersect` ray by ray, bit for bit;
     /// returns the number of hits.
+    /// Both packet queries against their single-ray twins, bit for bit:
+    /// the lean hits must also make the same records.
     fn agree(w: &World, rays: &[Ray], t_max: f32) -> usize {
         let mut out = vec![None; rays.len()];
         w.intersect_packet(rays, t_max, &mut out);
+        let mut lean = vec![None; rays.len()];
+        w.closest_hit_packet(rays, t_max, &mut lean);
         let mut hits = 0;
-        for (r, got) in rays.iter().zip(&out) {
+        for ((r, got), lean) in rays.iter().zip(&out).zip(&lean) {
             let want = w.intersect(r, t_max);
             assert_eq!(*got, want, "{r:?}");
             assert_eq!(got.map(|h| h.t.to_bits()), want.map(|h| h.t.to_bits()));
+            let single = w.closest_hit(r, t_max);
+            assert_eq!(
+                lean.map(|h| h.t.to_bits()),
+                single.map(|h| h.t.to_bits()),
+                "{r:?}"
+            );
+            assert_eq!(lean.map(|h| h.triangle()), single.map(|h| h.triangle()));
+            assert_eq!(
+                lean.and_then(|h| w.surface(r, h)),
+                want,
+                "lean record {r:?}"
+            );
             hits += got.is_some() as usize;
         }
         hits
@@ -462,6 +510,23 @@ mod tests {
             sphere(DVec3::new(-1.0, -1.0, 1.0), 0.3, 0),
         ]);
         World::build(&s, 0.0).unwrap()
+    }
+
+    /// Triangles only: the packet answers skip the shape search.
+    #[test]
+    fn packets_of_a_mesh_without_shapes_match() {
+        let mut s = scene_with(vec![]);
+        let mesh = triangles(&mut s, &icosphere(DVec3::ZERO, 1.0, 3), 0);
+        s.root = mesh;
+        let w = World::build(&s, 0.0).unwrap();
+        assert!(w.shapes.is_empty());
+        let rays = camera_tiles(Vec3::new(0.3, 0.2, 3.0), Vec3::ZERO, 24, 0.5);
+        let hits = agree(&w, &rays, f32::INFINITY);
+        assert!(
+            hits > rays.len() / 4 && hits < rays.len(),
+            "{hits} of {}",
+            rays.len()
+        );
     }
 
     #[test]
