@@ -63,6 +63,7 @@ pub struct Hit {
 impl Hit {
     /// The hit `best` found for a query whose origin `prepare` moved by
     /// `t_shift`; `None` when it found nothing.
+    #[inline(always)]
     fn of(best: &Closest, t_shift: f32) -> Option<Hit> {
         (!matches!(best.found, Found::Nothing)).then_some(Hit {
             t: best.t + t_shift,
@@ -595,7 +596,14 @@ impl World {
     #[inline]
     pub fn closest_hit(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let q = self.prepare(ray, t_max);
-        Hit::of(&self.search_closest(&q, false), q.t_shift)
+        let best = self.search_closest(&q, false);
+        // `Hit::of` written out: through the call, this loop measured 18 %
+        // slower in `prism-raycast` (the inliner's choices, not the work).
+        (!matches!(best.found, Found::Nothing)).then_some(Hit {
+            t: best.t + q.t_shift,
+            found: best.found,
+            shifted: q.t_shift != 0.0,
+        })
     }
 
     /// The hit record of `hit`, which `closest_hit(ray, …)` returned: bit
