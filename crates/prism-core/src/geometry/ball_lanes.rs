@@ -48,23 +48,7 @@ impl BallLanes {
     /// lanes for it); the answers are the same.
     #[inline(always)]
     pub fn may_cross(&self, start: usize, count: usize, line: &BallLine, lo: f64, hi: f64) -> u32 {
-        debug_assert!(count <= BALL_LANES && start + count <= self.len);
-        #[cfg(target_arch = "x86_64")]
-        if line.avx2 && count > 1 {
-            // SAFETY: `line.avx2` is set only when the CPU has AVX2; the
-            // slice below checks that four balls are there (the padding).
-            return unsafe { may_cross_avx2(&self.balls[start..start + BALL_LANES], line, lo, hi) }
-                & ((1 << count) - 1);
-        }
-        self.may_cross_each(start, count, line, lo, hi)
-    }
-
-    #[inline(always)]
-    fn may_cross_each(&self, start: usize, count: usize, line: &BallLine, lo: f64, hi: f64) -> u32 {
-        (0..count).fold(0, |mask, k| {
-            let crosses = self.balls[start + k].may_cross(line.o, line.d, line.inv_dd, lo, hi);
-            mask | (crosses as u32) << k
-        })
+        self.may_cross_lanes_from(2, start, count, line, lo, hi)
     }
 
     /// The four-lane test whatever the count, for testing it.
@@ -77,13 +61,33 @@ impl BallLanes {
         lo: f64,
         hi: f64,
     ) -> u32 {
+        self.may_cross_lanes_from(1, start, count, line, lo, hi)
+    }
+
+    /// `may_cross`, in the lanes when the CPU has them and there are at
+    /// least `lanes_from` balls, else one ball at a time.
+    #[inline(always)]
+    fn may_cross_lanes_from(
+        &self,
+        lanes_from: usize,
+        start: usize,
+        count: usize,
+        line: &BallLine,
+        lo: f64,
+        hi: f64,
+    ) -> u32 {
+        debug_assert!(count <= BALL_LANES && start + count <= self.len);
         #[cfg(target_arch = "x86_64")]
-        if line.avx2 {
-            // SAFETY: as in `may_cross`.
+        if line.avx2 && count >= lanes_from {
+            // SAFETY: `line.avx2` is set only when the CPU has AVX2; the
+            // slice below checks that four balls are there (the padding).
             return unsafe { may_cross_avx2(&self.balls[start..start + BALL_LANES], line, lo, hi) }
                 & ((1 << count) - 1);
         }
-        self.may_cross_each(start, count, line, lo, hi)
+        (0..count).fold(0, |mask, k| {
+            let crosses = self.balls[start + k].may_cross(line.o, line.d, line.inv_dd, lo, hi);
+            mask | (crosses as u32) << k
+        })
     }
 }
 

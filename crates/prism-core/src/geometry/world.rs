@@ -927,15 +927,12 @@ impl OnShapes<'_, '_> {
     #[inline(always)]
     fn candidates(&self, first: usize, n: usize, limit: f64) -> u32 {
         let s = &*self.0;
-        let balls = &s.world.shape_balls;
-        let mut mask = balls.may_cross(first, n, &s.line, 0.0, limit);
+        let mut mask = s.world.shape_balls.may_cross(first, n, &s.line, 0.0, limit);
         let mut left = mask;
         while left != 0 {
             let k = left.trailing_zeros() as usize;
             left &= left - 1;
-            let j = first + k;
-            let w = balls.ball(j).center - s.line.o();
-            if !s.world.shape_axes[j].may_cross(w, s.line.d()) {
+            if !self.axis_allows(first + k) {
                 mask &= !(1 << k);
             }
         }
@@ -947,8 +944,16 @@ impl OnShapes<'_, '_> {
     fn may_cross(&self, j: usize, limit: f64) -> bool {
         let s = &*self.0;
         let ball = s.world.shape_balls.ball(j);
-        ball.may_cross(s.line.o(), s.line.d(), s.line.inv_dd(), 0.0, limit)
-            && s.world.shape_axes[j].may_cross(ball.center - s.line.o(), s.line.d())
+        ball.may_cross(s.line.o(), s.line.d(), s.line.inv_dd(), 0.0, limit) && self.axis_allows(j)
+    }
+
+    /// The axis test of the shape at leaf position `j` (`Axis::may_cross`,
+    /// which passes shapes without an axis).
+    #[inline(always)]
+    fn axis_allows(&self, j: usize) -> bool {
+        let s = &*self.0;
+        let w = s.world.shape_balls.ball(j).center - s.line.o();
+        s.world.shape_axes[j].may_cross(w, s.line.d())
     }
 
     /// The leaf's positions in runs of up to `BALL_LANES`.
