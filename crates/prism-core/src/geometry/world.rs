@@ -666,9 +666,9 @@ impl World {
         let q = self.prepare(ray, t_max);
         let mut search = Search::new(self, &q, 0.0);
         let shifted = Ray::new(q.o, q.d);
-        (self.tri_bvh).closest_portable(&shifted, q.t_max, &mut OnTriangles(&mut search));
+        (self.shape_bvh).closest_portable(&shifted, q.t_max, &mut OnShapes(&mut search));
         let bound = search.best.t;
-        (self.shape_bvh).closest_portable(&shifted, bound, &mut OnShapes(&mut search));
+        (self.tri_bvh).closest_portable(&shifted, bound, &mut OnTriangles(&mut search));
         self.finish(&q, &search.best)
     }
 
