@@ -8,6 +8,8 @@ pub use super::build::LeafCost;
 #[cfg(test)]
 use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
+#[cfg(target_arch = "x86_64")]
+use super::fused::Avx2Fused;
 use super::pages::huge_page_vec;
 use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
 use crate::geometry::{Aabb, Ray};
@@ -183,7 +185,7 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_avx2(ray, t_max, visitor) };
         }
-        self.closest_with::<Portable>(ray, t_max, visitor)
+        self.closest_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     /// Visits every leaf the ray meets on `[0, t_max]` until
@@ -195,30 +197,40 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.any_avx2(ray, t_max, visitor) };
         }
-        self.any_with::<Portable>(ray, t_max, visitor)
+        self.any_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     /// The portable traversals, for testing them on machines with AVX2.
     #[cfg(test)]
     pub(crate) fn closest_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<Portable>(ray, t_max, visitor)
+        self.closest_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     #[cfg(test)]
     pub(crate) fn any_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<Portable>(ray, t_max, visitor)
+        self.any_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<super::simd::Avx2>(ray, t_max, visitor)
+        let boxes = RayBoxes::new(ray.origin, ray.dir);
+        if boxes.fused_shifts().is_some() {
+            self.closest_with::<Avx2Fused>(&boxes, t_max, visitor)
+        } else {
+            self.closest_with::<super::simd::Avx2>(&boxes, t_max, visitor)
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn any_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<super::simd::Avx2>(ray, t_max, visitor)
+        let boxes = RayBoxes::new(ray.origin, ray.dir);
+        if boxes.fused_shifts().is_some() {
+            self.any_with::<Avx2Fused>(&boxes, t_max, visitor)
+        } else {
+            self.any_with::<super::simd::Avx2>(&boxes, t_max, visitor)
+        }
     }
 
     /// Starts loading node `r` (not a leaf), which the traversal has just
@@ -238,9 +250,9 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+    fn closest_with<K: Kernel>(&self, ray: &RayBoxes, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
+        let r = K::ray(ray);
         let mut bound = t_max;
         let mut stack = Stack::<(Ref, f32)>::new();
         loop {
@@ -305,9 +317,9 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn any_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+    fn any_with<K: Kernel>(&self, ray: &RayBoxes, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
+        let r = K::ray(ray);
         let mut stack = Stack::<Ref>::new();
         loop {
             if at & LEAF != 0 {

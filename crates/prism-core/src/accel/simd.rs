@@ -25,10 +25,10 @@ pub struct Boxes8 {
 /// meets first (by the sign of its direction).
 #[derive(Clone, Copy)]
 pub struct RayBoxes {
-    origin: [f32; 3],
-    inv_dir: [f32; 3],
-    near: [usize; 3],
-    far: [usize; 3],
+    pub(super) origin: [f32; 3],
+    pub(super) inv_dir: [f32; 3],
+    pub(super) near: [usize; 3],
+    pub(super) far: [usize; 3],
 }
 
 impl RayBoxes {
