@@ -229,15 +229,12 @@ mod tests {
             let mut fused_near = [0.0; LANES];
             // SAFETY: AVX2 and FMA were detected above.
             let fused = unsafe { fused_boxes(&boxes, &r, t_max, &mut fused_near) };
-            for lane in 0..LANES {
+            for (lane, near) in fused_near.iter().enumerate() {
                 if let Some(enter) = exact_meets(&boxes, lane, o, d, t_max) {
                     hits += 1;
                     assert!(fused >> lane & 1 == 1, "round {round} lane {lane}");
                     let bound = (enter as f32) * FAR_SCALE;
-                    assert!(
-                        fused_near[lane] <= bound.next_up(),
-                        "round {round} lane {lane}"
-                    );
+                    assert!(*near <= bound.next_up(), "round {round} lane {lane}");
                 }
             }
         }
