@@ -34,6 +34,7 @@ pub struct Shifts {
 
 impl RayBoxes {
     /// The fused test's shifts, or `None` when it must not be used.
+    #[inline(always)]
     pub fn fused_shifts(&self) -> Option<Shifts> {
         let mut s = Shifts {
             near: [0.0; 3],
@@ -60,6 +61,7 @@ impl RayBoxes {
 /// hence `b·inv + shift ≤ (b − o)·inv` exactly, and the one rounding of
 /// the fma keeps `fl(b·inv + shift) ≤ fl((b − o)·inv)`, within `γ₂` of the
 /// true distance `(b − o)/d` (`inv` is itself within `u` of `1/d`).
+#[inline(always)]
 fn shift(p: f32) -> (f32, f32) {
     let slack = (p.abs() * (8.0 * f32::EPSILON * 0.5)).max(1e-30);
     (-p - slack, -p + slack)

@@ -32,6 +32,7 @@ pub struct RayBoxes {
 }
 
 impl RayBoxes {
+    #[inline(always)]
     pub fn new(origin: Vec3, dir: Vec3) -> RayBoxes {
         let inv_dir = dir.recip().to_array();
         let near = [0, 1, 2].map(|a| 2 * a + inv_dir[a].is_sign_negative() as usize);
