@@ -8,10 +8,10 @@ pub use super::build::LeafCost;
 #[cfg(test)]
 use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
-#[cfg(target_arch = "x86_64")]
-use super::fused::Avx2Fused;
 use super::pages::huge_page_vec;
 use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
+#[cfg(target_arch = "x86_64")]
+use super::{fused::Avx2Fused, simd::Avx2};
 use crate::geometry::{Aabb, Ray};
 use std::mem::MaybeUninit;
 
@@ -185,7 +185,7 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_avx2(ray, t_max, visitor) };
         }
-        self.closest_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.closest_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     /// Visits every leaf the ray meets on `[0, t_max]` until
@@ -197,39 +197,50 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.any_avx2(ray, t_max, visitor) };
         }
-        self.any_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.any_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     /// The portable traversals, for testing them on machines with AVX2.
     #[cfg(test)]
     pub(crate) fn closest_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.closest_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     #[cfg(test)]
     pub(crate) fn any_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<Portable>(&RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.any_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        if let Some((start, count)) = self.root.and_then(leaf_of) {
+            // A single leaf: no box to test, so no ray set-up either.
+            visitor.closest::<Avx2>(start, count);
+            return;
+        }
         let boxes = RayBoxes::new(ray.origin, ray.dir);
-        if boxes.fused_shifts().is_some() {
-            self.closest_with::<Avx2Fused>(&boxes, t_max, visitor)
-        } else {
-            self.closest_with::<super::simd::Avx2>(&boxes, t_max, visitor)
+        match boxes.fused_shifts() {
+            Some(shifts) => {
+                self.closest_with::<Avx2Fused>(Avx2Fused::with(&boxes, shifts), t_max, visitor)
+            }
+            None => self.closest_with::<Avx2>(Avx2::ray(&boxes), t_max, visitor),
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn any_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        if let Some((start, count)) = self.root.and_then(leaf_of) {
+            visitor.any::<Avx2>(start, count);
+            return;
+        }
         let boxes = RayBoxes::new(ray.origin, ray.dir);
-        if boxes.fused_shifts().is_some() {
-            self.any_with::<Avx2Fused>(&boxes, t_max, visitor)
-        } else {
-            self.any_with::<super::simd::Avx2>(&boxes, t_max, visitor)
+        match boxes.fused_shifts() {
+            Some(shifts) => {
+                self.any_with::<Avx2Fused>(Avx2Fused::with(&boxes, shifts), t_max, visitor)
+            }
+            None => self.any_with::<Avx2>(Avx2::ray(&boxes), t_max, visitor),
         }
     }
 
@@ -250,9 +261,8 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn closest_with<K: Kernel>(&self, ray: &RayBoxes, t_max: f32, visitor: &mut impl Visitor) {
+    fn closest_with<K: Kernel>(&self, r: K::Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = K::ray(ray);
         let mut bound = t_max;
         let mut stack = Stack::<(Ref, f32)>::new();
         loop {
@@ -317,9 +327,8 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn any_with<K: Kernel>(&self, ray: &RayBoxes, t_max: f32, visitor: &mut impl Visitor) {
+    fn any_with<K: Kernel>(&self, r: K::Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
-        let r = K::ray(ray);
         let mut stack = Stack::<Ref>::new();
         loop {
             if at & LEAF != 0 {
@@ -509,6 +518,70 @@ mod tests {
         assert!(visits(&bvh, &order, &face).0.contains(&10));
         let miss = Ray::new(Vec3::new(20.0, 5.0, 0.0), Vec3::Y);
         assert_eq!(visits(&bvh, &order, &miss), (vec![], vec![]));
+    }
+
+    /// Whichever box test a ray gets (the fused one for oblique rays, the
+    /// exact one for rays with zero direction components), both traversals
+    /// visit every box the ray meets by exact (f64) arithmetic, with origins
+    /// near and far from the boxes' coordinates' zero and boxes touching the
+    /// origin, where the fused test's rounding would matter.
+    #[test]
+    fn traversals_visit_every_box_the_ray_meets() {
+        use super::super::test_rng::Rng;
+        let mut rng = Rng(0x853C49E6748FEA9B);
+        for round in 0..200 {
+            let scale = [1.0, 1e3, 1e5][round % 3];
+            let centre = rng.vec(-3.0, 3.0) * scale;
+            let o = centre + rng.tricky_vec(-0.5, 0.5) * scale * 0.1;
+            let boxes: Vec<Aabb> = (0..300)
+                .map(|i| {
+                    let (a, b) = if i % 10 == 0 {
+                        (o, o + rng.vec(-1.0, 1.0) * scale * 1e-3)
+                    } else {
+                        let a = centre + rng.vec(-1.0, 1.0) * scale;
+                        (a, a + rng.vec(-0.1, 0.1) * scale)
+                    };
+                    Aabb::EMPTY.grow(a).grow(b)
+                })
+                .collect();
+            let (bvh, order) = Bvh::build(&boxes, SCALAR);
+            for _ in 0..20 {
+                let mut d = rng.tricky_vec(-1.0, 1.0);
+                if d == Vec3::ZERO {
+                    d = Vec3::X;
+                }
+                let ray = Ray::new(o, d);
+                let met: Vec<u32> = (0..boxes.len() as u32)
+                    .filter(|&i| meets(&boxes[i as usize], o, d))
+                    .collect();
+                let (closest, any) = visits(&bvh, &order, &ray);
+                for i in &met {
+                    assert!(
+                        closest.contains(i) && any.contains(i),
+                        "round {round} box {i}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The f64 slab test of the ray `o + t·d`, `t ≥ 0`, against `b`.
+    fn meets(b: &Aabb, o: Vec3, d: Vec3) -> bool {
+        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            let (o, d) = (o[a] as f64, d[a] as f64);
+            let (min, max) = (b.min[a] as f64, b.max[a] as f64);
+            if d == 0.0 {
+                if o < min || o > max {
+                    return false;
+                }
+                continue;
+            }
+            let (t0, t1) = ((min - o) / d, (max - o) / d);
+            lo = lo.max(t0.min(t1));
+            hi = hi.min(t0.max(t1));
+        }
+        lo <= hi
     }
 
     #[test]

@@ -73,7 +73,7 @@ pub use avx2::Avx2Fused;
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::super::simd::{Avx2, Boxes8, Corners8, Kernel, RayBoxes, TriLanes, FAR_SCALE};
-    use super::LANES;
+    use super::{Shifts, LANES};
     use glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -81,6 +81,24 @@ mod avx2 {
     /// `Avx2`'s. Only for rays `RayBoxes::fused_shifts` accepts, and only
     /// inside functions compiled with `avx2,fma` after run-time detection.
     pub struct Avx2Fused;
+
+    impl Avx2Fused {
+        /// The ray `r` with the shifts `r.fused_shifts()` returned.
+        #[inline(always)]
+        pub fn with(r: &RayBoxes, s: Shifts) -> FusedRay {
+            // SAFETY: only reached from `avx2,fma` functions entered after
+            // run-time detection.
+            unsafe {
+                FusedRay {
+                    inv_dir: r.inv_dir.map(|v| _mm256_set1_ps(v)),
+                    shift_near: s.near.map(|v| _mm256_set1_ps(v)),
+                    shift_far: s.far.map(|v| _mm256_set1_ps(v)),
+                    near: r.near,
+                    far: r.far,
+                }
+            }
+        }
+    }
 
     #[derive(Clone, Copy)]
     pub struct FusedRay {
@@ -94,23 +112,15 @@ mod avx2 {
     impl Kernel for Avx2Fused {
         type Ray = FusedRay;
 
+        /// `with` the ray's shifts; one without them gets shifts that
+        /// cull nothing (callers use `with` after `fused_shifts`).
         #[inline(always)]
         fn ray(r: &RayBoxes) -> FusedRay {
-            let s = r.fused_shifts().unwrap_or(super::Shifts {
+            let none = Shifts {
                 near: [f32::NEG_INFINITY; 3],
                 far: [f32::INFINITY; 3],
-            });
-            // SAFETY: only reached from `avx2,fma` functions entered after
-            // run-time detection.
-            unsafe {
-                FusedRay {
-                    inv_dir: r.inv_dir.map(|v| _mm256_set1_ps(v)),
-                    shift_near: s.near.map(|v| _mm256_set1_ps(v)),
-                    shift_far: s.far.map(|v| _mm256_set1_ps(v)),
-                    near: r.near,
-                    far: r.far,
-                }
-            }
+            };
+            Avx2Fused::with(r, r.fused_shifts().unwrap_or(none))
         }
 
         #[inline(always)]
