@@ -51,6 +51,50 @@ impl Crossings {
             c.t += dt;
         }
     }
+
+    /// The two crossings `t0 ≤ t1` of part 0.
+    #[inline(always)]
+    fn pair(t0: f64, t1: f64) -> Crossings {
+        let mut items = [Crossing::default(); 4];
+        items[0].t = t0;
+        items[1].t = t1;
+        Crossings { len: 2, items }
+    }
+}
+
+/// `object_crossings` of the unit sphere, operation for operation (the
+/// same roots bit for bit), written out for similarity spheres, the
+/// shapes SPD scenes are made of: `a = d·d` is the `dd` already computed,
+/// the two roots come out ordered (the sort of `object_crossings` would
+/// only swap them when `t1` precedes `t0` in the total order, which the
+/// check below reproduces: `min`/`max` leave that only for zeros of either
+/// sign), and the shift is added to each without the generic loops.
+#[inline(always)]
+fn round_crossings(oc: DVec3, dc: DVec3) -> Crossings {
+    let dd = dc.length_squared();
+    if dd == 0.0 || !dd.is_finite() {
+        return Crossings::default();
+    }
+    let shift = (DVec3::ZERO - oc).dot(dc) / dd;
+    let os = oc + shift * dc;
+    let half_b = os.dot(dc);
+    let c = os.length_squared() - 1.0;
+    let closest = os - (half_b / dd) * dc;
+    let disc = dd * (1.0 - closest.length_squared());
+    if disc < 0.0 {
+        return Crossings::default();
+    }
+    let q = -(half_b + disc.sqrt().copysign(half_b));
+    let (mut t0, mut t1) = if q == 0.0 {
+        (0.0, 0.0)
+    } else {
+        let (r0, r1) = (q / dd, c / q);
+        (r0.min(r1), r0.max(r1))
+    };
+    if t1.total_cmp(&t0).is_lt() {
+        std::mem::swap(&mut t0, &mut t1);
+    }
+    Crossings::pair(t0 + shift, t1 + shift)
 }
 
 /// A point on a canonical shape: exact (re-projected) position, outward
@@ -472,7 +516,7 @@ impl Solid {
         match self.placement {
             Placement::Round {
                 center, inv_radius, ..
-            } => self.object_crossings((o - center) * inv_radius, d * inv_radius),
+            } => round_crossings((o - center) * inv_radius, d * inv_radius),
             Placement::Aligned { scale, offset } => {
                 self.object_crossings(o * scale + offset, d * scale)
             }
@@ -721,6 +765,45 @@ mod tests {
             compared += fast.as_slice().len();
         }
         assert!(compared > 1500, "only {compared} crossings compared");
+    }
+
+    /// Crossing lists equal bit for bit (signs of zero and NaNs included).
+    fn same_bits(a: &Crossings, b: &Crossings) -> bool {
+        let bits = |c: &Crossings| -> Vec<(u64, u8)> {
+            c.as_slice()
+                .iter()
+                .map(|x| (x.t.to_bits(), x.part))
+                .collect()
+        };
+        bits(a) == bits(b)
+    }
+
+    #[test]
+    fn round_crossings_are_the_generic_sphere_crossings_bit_for_bit() {
+        let mut rng = Rng::new(404);
+        let mut crossed = 0;
+        for i in 0..20000 {
+            let solid = similar_solid(&mut rng, 0);
+            let Placement::Round {
+                center, inv_radius, ..
+            } = solid.placement
+            else {
+                unreachable!("similar_solid makes round spheres");
+            };
+            let (o, d) = match i % 4 {
+                0 => grazing_line(&mut rng, &solid),
+                1 => (center + rng.unit() * rng.range(0.0, 1e6), rng.unit()),
+                // From the centre itself, and with a zero direction.
+                2 => (center, rng.unit() * rng.range(1e-3, 1e3)),
+                _ if i % 8 == 3 => (rng.vec(-50.0, 50.0), DVec3::ZERO),
+                _ => line_through_bounds(&mut rng, &solid),
+            };
+            let fast = solid.crossings(o, d);
+            let generic = solid.object_crossings((o - center) * inv_radius, d * inv_radius);
+            assert!(same_bits(&fast, &generic), "{fast:?} vs {generic:?}");
+            crossed += fast.as_slice().len();
+        }
+        assert!(crossed > 10000, "only {crossed} crossings");
     }
 
     #[test]
