@@ -55,27 +55,26 @@ impl Frustum {
         self.r0 + (self.r1 - self.r0) * z
     }
 
-    /// Crossings of the line `o + t·d`. A capped frustum is convex, so its
-    /// crossings are the smallest and largest of the side and cap
-    /// candidates: exactly two, whatever rounding does at the rims.
+    /// Crossings of the line `o + t·d` (added to `out`, which is empty). A
+    /// capped frustum is convex, so its crossings are the smallest and
+    /// largest of the side and cap candidates: exactly two, whatever
+    /// rounding does at the rims. An open one has its side's.
     pub fn crossings(&self, o: DVec3, d: DVec3, out: &mut Crossings) {
+        if !self.capped {
+            self.side_crossings(o, d, out);
+            return;
+        }
         let mut found = Crossings::default();
         self.side_crossings(o, d, &mut found);
-        if self.capped {
-            self.cap_crossing(o, d, 0.0, self.r0, BASE_CAP, &mut found);
-            self.cap_crossing(o, d, 1.0, self.r1, TOP_CAP, &mut found);
-            let all = found.as_slice();
-            if all.len() >= 2 {
-                let first = all.iter().min_by(|a, b| a.t.total_cmp(&b.t));
-                let last = all.iter().max_by(|a, b| a.t.total_cmp(&b.t));
-                if let (Some(f), Some(l)) = (first, last) {
-                    out.push(f.t, f.part);
-                    out.push(l.t, l.part);
-                }
-            }
-        } else {
-            for c in found.as_slice() {
-                out.push(c.t, c.part);
+        self.cap_crossing(o, d, 0.0, self.r0, BASE_CAP, &mut found);
+        self.cap_crossing(o, d, 1.0, self.r1, TOP_CAP, &mut found);
+        let all = found.as_slice();
+        if all.len() >= 2 {
+            let first = all.iter().min_by(|a, b| a.t.total_cmp(&b.t));
+            let last = all.iter().max_by(|a, b| a.t.total_cmp(&b.t));
+            if let (Some(f), Some(l)) = (first, last) {
+                out.push(f.t, f.part);
+                out.push(l.t, l.part);
             }
         }
     }

@@ -42,8 +42,19 @@ impl Crossings {
         &self.items[..self.len]
     }
 
+    /// Sorts by `t` in the total order, equal ones kept in push order: what
+    /// the standard library's sort does with four items or fewer (an
+    /// insertion sort), without its call and its generic loops.
+    #[inline(always)]
     fn sort(&mut self) {
-        self.items[..self.len].sort_unstable_by(|a, b| a.t.total_cmp(&b.t));
+        let items = &mut self.items;
+        for i in 1..self.len.min(items.len()) {
+            let mut j = i;
+            while j > 0 && items[j].t.total_cmp(&items[j - 1].t).is_lt() {
+                items.swap(j, j - 1);
+                j -= 1;
+            }
+        }
     }
 
     fn offset(&mut self, dt: f64) {
@@ -776,6 +787,25 @@ mod tests {
                 .collect()
         };
         bits(a) == bits(b)
+    }
+
+    #[test]
+    fn the_sort_is_the_standard_librarys_with_ties_in_push_order() {
+        let mut rng = Rng::new(12);
+        let values = [0.0, -0.0, 1.0, -1.0, 2.5, f64::NAN, f64::INFINITY];
+        for _ in 0..5000 {
+            let mut c = Crossings::default();
+            for part in 0..rng.range(0.0, 4.99) as u8 {
+                c.push(values[rng.range(0.0, 6.99) as usize], part);
+            }
+            let mut expected = c.as_slice().to_vec();
+            expected.sort_unstable_by(|a, b| a.t.total_cmp(&b.t));
+            c.sort();
+            let bits = |s: &[Crossing]| -> Vec<(u64, u8)> {
+                s.iter().map(|x| (x.t.to_bits(), x.part)).collect()
+            };
+            assert_eq!(bits(c.as_slice()), bits(&expected));
+        }
     }
 
     #[test]
