@@ -47,18 +47,40 @@ pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
 /// rounded one more ulp away from the surface so the rounding of the sum
 /// cannot pull it back (pbrt-v4 `OffsetRayOrigin`).
 pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
-    let mut offset = n * error;
-    if dir.dot(n) < 0.0 {
-        offset = -offset;
-    }
+    // `-offset` when `dir` leaves on the other side: negation is a flip of
+    // the sign bit, done without a branch (which side a secondary ray
+    // leaves on changes from ray to ray: mispredicted).
+    let side = ((dir.dot(n) < 0.0) as u32) << 31;
+    let offset = (n * error)
+        .to_array()
+        .map(|v| f32::from_bits(v.to_bits() ^ side));
+    let offset = Vec3::from_array(offset);
     let moved = p + offset;
-    // Both neighbours, then a select per component: the offsets' signs
-    // change from ray to ray, and branches on them were mispredicted
-    // (8 % of a glass scene's render time).
-    let up = Vec3::from_array(moved.to_array().map(next_up));
-    let down = Vec3::from_array(moved.to_array().map(next_down));
-    let away = Vec3::select(offset.cmplt(Vec3::ZERO), down, moved);
-    Vec3::select(offset.cmpgt(Vec3::ZERO), up, away)
+    Vec3::new(
+        step_away(moved.x, offset.x),
+        step_away(moved.y, offset.y),
+        step_away(moved.z, offset.z),
+    )
+}
+
+/// `next_up(v)` for a positive `offset`, `next_down(v)` for a negative
+/// one, `v` otherwise, on the bits with selects only: the signs of the
+/// offsets and of the points change from ray to ray, and branches on them
+/// were mispredicted (8 % of a glass scene's render time; the standard
+/// library's `next_up` branches on the sign of `v`).
+#[inline(always)]
+fn step_away(v: f32, offset: f32) -> f32 {
+    // `next_down(v)` is `-next_up(-v)`, bit for bit.
+    let flip = ((offset < 0.0) as u32) << 31;
+    let x = v.to_bits() ^ flip;
+    let magnitude = x & 0x7fff_ffff;
+    // NaN and +inf stay; zeros of either sign go to the smallest subnormal.
+    let stays = magnitude > 0x7f80_0000 || x == 0x7f80_0000;
+    let one_ulp = x.wrapping_add(1).wrapping_sub((x >> 31) << 1);
+    let stepped = if magnitude == 0 { 1 } else { one_ulp };
+    let away = (if stays { x } else { stepped }) ^ flip;
+    let moves = offset > 0.0 || offset < 0.0;
+    f32::from_bits(if moves { away } else { v.to_bits() })
 }
 
 #[cfg(test)]
