@@ -17,12 +17,11 @@ pub struct SurfaceColors {
 }
 
 /// The shading normal turned to face the viewer: `n·w ≥ 0`.
+/// `-ns` is a flip of the sign bits, done without a branch (rays meet
+/// glass from either side in turn: mispredicted).
 pub fn face_forward(ns: Vec3, w: Vec3) -> Vec3 {
-    if ns.dot(w) < 0.0 {
-        -ns
-    } else {
-        ns
-    }
+    let flip = ((ns.dot(w) < 0.0) as u32) << 31;
+    Vec3::from_array(ns.to_array().map(|v| f32::from_bits(v.to_bits() ^ flip)))
 }
 
 /// `spec(m, l) = max(0, v·R)^N` with `R = 2(m·l)m - l`, and 0 when
