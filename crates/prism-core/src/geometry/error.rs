@@ -51,6 +51,19 @@ pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
     // the sign bit, done without a branch (which side a secondary ray
     // leaves on changes from ray to ray: mispredicted).
     let side = ((dir.dot(n) < 0.0) as u32) << 31;
+    #[cfg(target_arch = "x86_64")]
+    {
+        offset_lanes(p, n, error, side)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        offset_portable(p, n, error, side)
+    }
+}
+
+/// `offset_origin` after the side test, one component at a time.
+#[cfg(any(test, not(target_arch = "x86_64")))]
+fn offset_portable(p: Vec3, n: Vec3, error: f32, side: u32) -> Vec3 {
     let offset = (n * error)
         .to_array()
         .map(|v| f32::from_bits(v.to_bits() ^ side));
@@ -68,6 +81,7 @@ pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
 /// offsets and of the points change from ray to ray, and branches on them
 /// were mispredicted (8 % of a glass scene's render time; the standard
 /// library's `next_up` branches on the sign of `v`).
+#[cfg(any(test, not(target_arch = "x86_64")))]
 #[inline(always)]
 fn step_away(v: f32, offset: f32) -> f32 {
     // `next_down(v)` is `-next_up(-v)`, bit for bit.
@@ -81,6 +95,46 @@ fn step_away(v: f32, offset: f32) -> f32 {
     let away = (if stays { x } else { stepped }) ^ flip;
     let moves = offset > 0.0 || offset < 0.0;
     f32::from_bits(if moves { away } else { v.to_bits() })
+}
+
+/// `offset_portable` with the three components in the lanes of one SSE2
+/// register (part of every x86-64 CPU): the same products, sums and bit
+/// steps, about a fifth of the instructions, for the 1.5 million
+/// secondary rays of a glass scene's frame.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn offset_lanes(p: Vec3, n: Vec3, error: f32, side: u32) -> Vec3 {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of x86-64; the intrinsics only touch registers
+    // and the local array.
+    unsafe {
+        let select = |m: __m128i, a: __m128i, b: __m128i| {
+            _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b))
+        };
+        let zero = _mm_setzero_ps();
+        let p4 = _mm_setr_ps(p.x, p.y, p.z, 0.0);
+        let n4 = _mm_setr_ps(n.x, n.y, n.z, 0.0);
+        let product = _mm_castps_si128(_mm_mul_ps(n4, _mm_set1_ps(error)));
+        let offset = _mm_castsi128_ps(_mm_xor_si128(product, _mm_set1_epi32(side as i32)));
+        let moved = _mm_castps_si128(_mm_add_ps(p4, offset));
+        let negative = _mm_castps_si128(_mm_cmplt_ps(offset, zero));
+        let moves = _mm_or_si128(negative, _mm_castps_si128(_mm_cmpgt_ps(offset, zero)));
+        // As in `step_away`: `next_down(v)` is `-next_up(-v)`.
+        let flip = _mm_and_si128(negative, _mm_set1_epi32(i32::MIN));
+        let x = _mm_xor_si128(moved, flip);
+        let magnitude = _mm_and_si128(x, _mm_set1_epi32(i32::MAX));
+        let inf = _mm_set1_epi32(0x7f80_0000);
+        let stays = _mm_or_si128(_mm_cmpgt_epi32(magnitude, inf), _mm_cmpeq_epi32(x, inf));
+        // One ulp away from zero for positive `x`, toward it for negative.
+        let one_ulp = _mm_add_epi32(x, _mm_or_si128(_mm_srai_epi32(x, 31), _mm_set1_epi32(1)));
+        let is_zero = _mm_cmpeq_epi32(magnitude, _mm_setzero_si128());
+        let stepped = select(is_zero, _mm_set1_epi32(1), one_ulp);
+        let away = _mm_xor_si128(select(stays, x, stepped), flip);
+        let out = _mm_castsi128_ps(select(moves, away, moved));
+        let mut lanes = [0.0f32; 4];
+        _mm_storeu_ps(lanes.as_mut_ptr(), out);
+        Vec3::new(lanes[0], lanes[1], lanes[2])
+    }
 }
 
 #[cfg(test)]
@@ -175,7 +229,23 @@ mod tests {
             let fast = offset_origin(p, n, e, d).to_array().map(f32::to_bits);
             let slow = offset_by_branches(p, n, e, d).to_array().map(f32::to_bits);
             assert_eq!(fast, slow, "{p} {n} {e} {d}");
+            let side = ((d.dot(n) < 0.0) as u32) << 31;
+            let portable = offset_portable(p, n, e, side).to_array().map(f32::to_bits);
+            assert_eq!(portable, slow, "{p} {n} {e} {d}");
         }
+    }
+
+    #[test]
+    fn points_moved_onto_zero_step_to_the_smallest_subnormal_of_the_offsets_sign() {
+        let (p, n) = (Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, -1.0, 1.0));
+        let out = offset_origin(p, n, 1.0, n);
+        let tiny = f32::from_bits(1);
+        assert_eq!(
+            out.to_array().map(f32::to_bits),
+            [tiny, -tiny, next_up(1.0)].map(f32::to_bits)
+        );
+        let side = 0;
+        assert_eq!(offset_portable(p, n, 1.0, side), out);
     }
 
     #[test]
