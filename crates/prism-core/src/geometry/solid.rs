@@ -248,7 +248,7 @@ impl Hull {
     /// `Axis`); then the shape's `crossings` report nothing in the range
     /// either, so callers may skip them. (The world keeps balls and axes in
     /// arrays of their own and tests the two parts itself, like this.)
-    #[cfg(test)]
+    #[inline]
     pub fn may_cross(&self, o: DVec3, d: DVec3, inv_dd: f64, lo: f64, hi: f64) -> bool {
         self.ball.may_cross(o, d, inv_dd, lo, hi) && self.axis.may_cross(self.ball.center - o, d)
     }

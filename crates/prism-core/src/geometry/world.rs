@@ -745,6 +745,14 @@ impl World {
         }
         match self.shapes.get(occluder as usize).map(|s| &s.body) {
             Some(Body::Solid(solid)) if self.kt(solid.material) == Color::ZERO => {
+                // The traversals' hull test first: it is far cheaper than
+                // the crossings, and most hints that fail (the point is
+                // lit) miss the hull (SPD rings: about three hints in four
+                // fail).
+                let inv_dd = 1.0 / q.d64.length_squared();
+                if !(solid.hull()).may_cross(q.o64, q.d64, inv_dd, 0.0, t_max) {
+                    return false;
+                }
                 let c = solid.crossings(q.o64, q.d64);
                 c.as_slice().iter().any(|c| c.t > 0.0 && c.t < t_max)
             }
