@@ -504,17 +504,30 @@ impl World {
         }
     }
 
+    /// Offers shape `i`'s first crossing after the origin. Solids, which
+    /// most scenes are made of, are tested here; polygons and CSG, whose
+    /// event lists need a large stack frame, out of line.
     fn test_shape(&self, i: u32, q: &Query, best: &mut Closest) {
+        let Body::Solid(s) = &self.shapes[i as usize].body else {
+            return self.test_other_shape(i, q, best);
+        };
+        let crossings = s.crossings(q.o64, q.d64);
+        let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) else {
+            return;
+        };
+        let t = c.t as f32;
+        if t > 0.0 && t < best.limit(q.t_max) {
+            best.offer(t, Found::Solid(i, *c), self);
+        }
+    }
+
+    /// `test_shape` of a polygon or a CSG shape.
+    #[inline(never)]
+    fn test_other_shape(&self, i: u32, q: &Query, best: &mut Closest) {
         let limit = best.limit(q.t_max);
-        let shape = &self.shapes[i as usize];
-        let (t, found) = match &shape.body {
-            Body::Solid(s) => {
-                let crossings = s.crossings(q.o64, q.d64);
-                let Some(c) = crossings.as_slice().iter().find(|c| c.t > 0.0) else {
-                    return;
-                };
-                (c.t as f32, Found::Solid(i, *c))
-            }
+        let (t, found) = match &self.shapes[i as usize].body {
+            // Tested by `test_shape` itself.
+            Body::Solid(_) => return,
             Body::Polygon(p) => match p.crossing_within(q.o64, q.d64, 0.0, limit as f64) {
                 Some(t) => (t as f32, Found::Polygon(i, t)),
                 None => return,
