@@ -93,7 +93,8 @@ fn step_away(v: f32, offset: f32) -> f32 {
     let one_ulp = x.wrapping_add(1).wrapping_sub((x >> 31) << 1);
     let stepped = if magnitude == 0 { 1 } else { one_ulp };
     let away = (if stays { x } else { stepped }) ^ flip;
-    let moves = offset > 0.0 || offset < 0.0;
+    // Neither zero nor NaN.
+    let moves = offset.abs() > 0.0;
     f32::from_bits(if moves { away } else { v.to_bits() })
 }
 
