@@ -47,18 +47,95 @@ pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
 /// rounded one more ulp away from the surface so the rounding of the sum
 /// cannot pull it back (pbrt-v4 `OffsetRayOrigin`).
 pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
-    let mut offset = n * error;
-    if dir.dot(n) < 0.0 {
-        offset = -offset;
+    // `-offset` when `dir` leaves on the other side: negation is a flip of
+    // the sign bit, done without a branch (which side a secondary ray
+    // leaves on changes from ray to ray: mispredicted).
+    let side = ((dir.dot(n) < 0.0) as u32) << 31;
+    #[cfg(target_arch = "x86_64")]
+    {
+        offset_lanes(p, n, error, side)
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        offset_portable(p, n, error, side)
+    }
+}
+
+/// `offset_origin` after the side test, one component at a time.
+#[cfg(any(test, not(target_arch = "x86_64")))]
+fn offset_portable(p: Vec3, n: Vec3, error: f32, side: u32) -> Vec3 {
+    let offset = (n * error)
+        .to_array()
+        .map(|v| f32::from_bits(v.to_bits() ^ side));
+    let offset = Vec3::from_array(offset);
     let moved = p + offset;
-    // Both neighbours, then a select per component: the offsets' signs
-    // change from ray to ray, and branches on them were mispredicted
-    // (8 % of a glass scene's render time).
-    let up = Vec3::from_array(moved.to_array().map(next_up));
-    let down = Vec3::from_array(moved.to_array().map(next_down));
-    let away = Vec3::select(offset.cmplt(Vec3::ZERO), down, moved);
-    Vec3::select(offset.cmpgt(Vec3::ZERO), up, away)
+    Vec3::new(
+        step_away(moved.x, offset.x),
+        step_away(moved.y, offset.y),
+        step_away(moved.z, offset.z),
+    )
+}
+
+/// `next_up(v)` for a positive `offset`, `next_down(v)` for a negative
+/// one, `v` otherwise, on the bits with selects only: the signs of the
+/// offsets and of the points change from ray to ray, and branches on them
+/// were mispredicted (8 % of a glass scene's render time; the standard
+/// library's `next_up` branches on the sign of `v`).
+#[cfg(any(test, not(target_arch = "x86_64")))]
+#[inline(always)]
+fn step_away(v: f32, offset: f32) -> f32 {
+    // `next_down(v)` is `-next_up(-v)`, bit for bit.
+    let flip = ((offset < 0.0) as u32) << 31;
+    let x = v.to_bits() ^ flip;
+    let magnitude = x & 0x7fff_ffff;
+    // NaN and +inf stay; zeros of either sign go to the smallest subnormal.
+    let stays = magnitude > 0x7f80_0000 || x == 0x7f80_0000;
+    let one_ulp = x.wrapping_add(1).wrapping_sub((x >> 31) << 1);
+    let stepped = if magnitude == 0 { 1 } else { one_ulp };
+    let away = (if stays { x } else { stepped }) ^ flip;
+    // Neither zero nor NaN.
+    let moves = offset.abs() > 0.0;
+    f32::from_bits(if moves { away } else { v.to_bits() })
+}
+
+/// `offset_portable` with the three components in the lanes of one SSE2
+/// register (part of every x86-64 CPU): the same products, sums and bit
+/// steps, about a fifth of the instructions, for the 1.5 million
+/// secondary rays of a glass scene's frame.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn offset_lanes(p: Vec3, n: Vec3, error: f32, side: u32) -> Vec3 {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of x86-64; the intrinsics only touch registers
+    // and the local array.
+    unsafe {
+        let select = |m: __m128i, a: __m128i, b: __m128i| {
+            _mm_or_si128(_mm_and_si128(m, a), _mm_andnot_si128(m, b))
+        };
+        let zero = _mm_setzero_ps();
+        let p4 = _mm_setr_ps(p.x, p.y, p.z, 0.0);
+        let n4 = _mm_setr_ps(n.x, n.y, n.z, 0.0);
+        let product = _mm_castps_si128(_mm_mul_ps(n4, _mm_set1_ps(error)));
+        let offset = _mm_castsi128_ps(_mm_xor_si128(product, _mm_set1_epi32(side as i32)));
+        let moved = _mm_castps_si128(_mm_add_ps(p4, offset));
+        let negative = _mm_castps_si128(_mm_cmplt_ps(offset, zero));
+        let moves = _mm_or_si128(negative, _mm_castps_si128(_mm_cmpgt_ps(offset, zero)));
+        // As in `step_away`: `next_down(v)` is `-next_up(-v)`.
+        let flip = _mm_and_si128(negative, _mm_set1_epi32(i32::MIN));
+        let x = _mm_xor_si128(moved, flip);
+        let magnitude = _mm_and_si128(x, _mm_set1_epi32(i32::MAX));
+        let inf = _mm_set1_epi32(0x7f80_0000);
+        let stays = _mm_or_si128(_mm_cmpgt_epi32(magnitude, inf), _mm_cmpeq_epi32(x, inf));
+        // One ulp away from zero for positive `x`, toward it for negative.
+        let one_ulp = _mm_add_epi32(x, _mm_or_si128(_mm_srai_epi32(x, 31), _mm_set1_epi32(1)));
+        let is_zero = _mm_cmpeq_epi32(magnitude, _mm_setzero_si128());
+        let stepped = select(is_zero, _mm_set1_epi32(1), one_ulp);
+        let away = _mm_xor_si128(select(stays, x, stepped), flip);
+        let out = _mm_castsi128_ps(select(moves, away, moved));
+        let mut lanes = [0.0f32; 4];
+        _mm_storeu_ps(lanes.as_mut_ptr(), out);
+        Vec3::new(lanes[0], lanes[1], lanes[2])
+    }
 }
 
 #[cfg(test)]
@@ -153,7 +230,23 @@ mod tests {
             let fast = offset_origin(p, n, e, d).to_array().map(f32::to_bits);
             let slow = offset_by_branches(p, n, e, d).to_array().map(f32::to_bits);
             assert_eq!(fast, slow, "{p} {n} {e} {d}");
+            let side = ((d.dot(n) < 0.0) as u32) << 31;
+            let portable = offset_portable(p, n, e, side).to_array().map(f32::to_bits);
+            assert_eq!(portable, slow, "{p} {n} {e} {d}");
         }
+    }
+
+    #[test]
+    fn points_moved_onto_zero_step_to_the_smallest_subnormal_of_the_offsets_sign() {
+        let (p, n) = (Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, -1.0, 1.0));
+        let out = offset_origin(p, n, 1.0, n);
+        let tiny = f32::from_bits(1);
+        assert_eq!(
+            out.to_array().map(f32::to_bits),
+            [tiny, -tiny, next_up(1.0)].map(f32::to_bits)
+        );
+        let side = 0;
+        assert_eq!(offset_portable(p, n, 1.0, side), out);
     }
 
     #[test]
