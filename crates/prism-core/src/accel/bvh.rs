@@ -10,8 +10,6 @@ use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
 use super::pages::huge_page_vec;
 use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
-#[cfg(target_arch = "x86_64")]
-use super::{fused::Avx2Fused, simd::Avx2};
 use crate::geometry::{Aabb, Ray};
 use std::mem::MaybeUninit;
 
@@ -185,7 +183,7 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_avx2(ray, t_max, visitor) };
         }
-        self.closest_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.closest_with::<Portable>(ray, t_max, visitor)
     }
 
     /// Visits every leaf the ray meets on `[0, t_max]` until
@@ -197,51 +195,30 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.any_avx2(ray, t_max, visitor) };
         }
-        self.any_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.any_with::<Portable>(ray, t_max, visitor)
     }
 
     /// The portable traversals, for testing them on machines with AVX2.
     #[cfg(test)]
     pub(crate) fn closest_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.closest_with::<Portable>(ray, t_max, visitor)
     }
 
     #[cfg(test)]
     pub(crate) fn any_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<Portable>(RayBoxes::new(ray.origin, ray.dir), t_max, visitor)
+        self.any_with::<Portable>(ray, t_max, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        if let Some((start, count)) = self.root.and_then(leaf_of) {
-            // A single leaf: no box to test, so no ray set-up either.
-            visitor.closest::<Avx2>(start, count);
-            return;
-        }
-        let boxes = RayBoxes::new(ray.origin, ray.dir);
-        match boxes.fused_shifts() {
-            Some(shifts) => {
-                self.closest_with::<Avx2Fused>(Avx2Fused::with(&boxes, shifts), t_max, visitor)
-            }
-            None => self.closest_with::<Avx2>(Avx2::ray(&boxes), t_max, visitor),
-        }
+        self.closest_with::<super::simd::Avx2>(ray, t_max, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn any_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        if let Some((start, count)) = self.root.and_then(leaf_of) {
-            visitor.any::<Avx2>(start, count);
-            return;
-        }
-        let boxes = RayBoxes::new(ray.origin, ray.dir);
-        match boxes.fused_shifts() {
-            Some(shifts) => {
-                self.any_with::<Avx2Fused>(Avx2Fused::with(&boxes, shifts), t_max, visitor)
-            }
-            None => self.any_with::<Avx2>(Avx2::ray(&boxes), t_max, visitor),
-        }
+        self.any_with::<super::simd::Avx2>(ray, t_max, visitor)
     }
 
     /// Starts loading node `r` (not a leaf), which the traversal has just
@@ -261,8 +238,9 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn closest_with<K: Kernel>(&self, r: K::Ray, t_max: f32, visitor: &mut impl Visitor) {
+    fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
+        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut bound = t_max;
         let mut stack = Stack::<(Ref, f32)>::new();
         loop {
@@ -327,8 +305,9 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn any_with<K: Kernel>(&self, r: K::Ray, t_max: f32, visitor: &mut impl Visitor) {
+    fn any_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let Some(mut at) = self.root else { return };
+        let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut stack = Stack::<Ref>::new();
         loop {
             if at & LEAF != 0 {
@@ -520,11 +499,10 @@ mod tests {
         assert_eq!(visits(&bvh, &order, &miss), (vec![], vec![]));
     }
 
-    /// Whichever box test a ray gets (the fused one for oblique rays, the
-    /// exact one for rays with zero direction components), both traversals
-    /// visit every box the ray meets by exact (f64) arithmetic, with origins
-    /// near and far from the boxes' coordinates' zero and boxes touching the
-    /// origin, where the fused test's rounding would matter.
+    /// Both traversals, on both kernels, visit every box the ray meets by
+    /// exact (f64) arithmetic, with origins near and far from the boxes'
+    /// coordinates' zero, boxes touching the origin and zero direction
+    /// components, where rounding and the NaN rule of the slab test matter.
     #[test]
     fn traversals_visit_every_box_the_ray_meets() {
         use super::super::test_rng::Rng;

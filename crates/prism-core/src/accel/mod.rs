@@ -8,8 +8,6 @@
 //!   chosen at run time).
 //! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
 //!   a portable fallback with bit-identical results).
-//! * `fused`: the single rays' box test with one fused multiply-add per
-//!   plane, conservative by construction.
 //! * `pages`: the big arrays on transparent huge pages.
 //!
 //! The BVH knows primitives only by index and bounds; the world decides
@@ -17,7 +15,6 @@
 
 mod build;
 mod bvh;
-mod fused;
 mod packet;
 pub(crate) mod pages;
 #[cfg(target_arch = "x86_64")]

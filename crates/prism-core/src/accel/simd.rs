@@ -25,14 +25,13 @@ pub struct Boxes8 {
 /// meets first (by the sign of its direction).
 #[derive(Clone, Copy)]
 pub struct RayBoxes {
-    pub(super) origin: [f32; 3],
-    pub(super) inv_dir: [f32; 3],
-    pub(super) near: [usize; 3],
-    pub(super) far: [usize; 3],
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    near: [usize; 3],
+    far: [usize; 3],
 }
 
 impl RayBoxes {
-    #[inline(always)]
     pub fn new(origin: Vec3, dir: Vec3) -> RayBoxes {
         let inv_dir = dir.recip().to_array();
         let near = [0, 1, 2].map(|a| 2 * a + inv_dir[a].is_sign_negative() as usize);
