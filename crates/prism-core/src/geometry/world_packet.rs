@@ -36,6 +36,12 @@ trait PacketAnswer: Sized {
     /// The answer from the triangles' best for an unmoved ray: the shapes
     /// are searched from it, then the hit is written out.
     fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self>;
+
+    /// `from_best` of a world without shapes whose best is triangle `tri`'s
+    /// `hit` (built straight from the lanes: going through a `Closest` made
+    /// the compiler copy it on the stack in pieces, and reading it back
+    /// stalled on store forwarding).
+    fn of_triangle(world: &World, tri: u32, hit: TriHit) -> Self;
 }
 
 impl PacketAnswer for SurfaceHit {
@@ -51,12 +57,17 @@ impl PacketAnswer for SurfaceHit {
     fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self> {
         if world.shapes.is_empty() {
             return match best.found {
-                Found::Triangle(tri, hit) => Some(world.tris.surface(tri as usize, hit)),
+                Found::Triangle(tri, hit) => Some(Self::of_triangle(world, tri, hit)),
                 _ => None,
             };
         }
         let q = Query::unshifted(ray, t_max);
         world.finish(&q, &world.shapes_after(&q, best, true))
+    }
+
+    #[inline(always)]
+    fn of_triangle(world: &World, tri: u32, hit: TriHit) -> Self {
+        world.tris.surface(tri as usize, hit)
     }
 }
 
@@ -74,6 +85,17 @@ impl PacketAnswer for Hit {
             world.shapes_after(&Query::unshifted(ray, t_max), best, false)
         };
         Hit::of(&best, 0.0)
+    }
+
+    /// `Hit::of` the triangle's best with no shift (`t + 0.0` is `t` for
+    /// the positive distances of hits).
+    #[inline(always)]
+    fn of_triangle(_: &World, tri: u32, hit: TriHit) -> Self {
+        Hit {
+            t: hit.t,
+            found: Found::Triangle(tri, hit),
+            shifted: false,
+        }
     }
 }
 
@@ -187,8 +209,17 @@ impl World {
         for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
             *out = if single >> i & 1 == 1 {
                 A::single(self, ray, t_max)
+            } else if self.shapes.is_empty() {
+                (leaves.found >> i & 1 == 1).then(|| {
+                    let hit = TriHit {
+                        t: bound[i],
+                        alpha: leaves.alpha[i],
+                        beta: leaves.beta[i],
+                    };
+                    A::of_triangle(self, leaves.tri[i], hit)
+                })
             } else {
-                A::from_best(self, ray, t_max, &leaves.best[i])
+                A::from_best(self, ray, t_max, &leaves.best(i, &bound))
             };
         }
         leaves.ties
@@ -263,7 +294,15 @@ impl World {
 /// triangle with all rays in the lanes (`RayLanesKernel::triangle_rays`,
 /// the same arithmetic); either way each ray is offered its hits in the
 /// block's order with the limit it had on entering the leaf, exactly as
-/// `World::test_triangles` does.
+/// `World::test_triangles` does (`Closest::limit` and `Closest::offer`,
+/// spelled out over the packet's lanes).
+///
+/// Ray `r`'s best so far is `Closest { t: bound[r], found }` with `found`
+/// `Found::Triangle(tri[r], hit)` when bit `r` of `found` is set, else
+/// `Found::Nothing` (and `bound[r]` is still `t_max`): the traversal's
+/// bounds are the best distances, and the hits stay in lanes rather than in
+/// sixteen `Closest` records, which every packet would have to set up and
+/// read back.
 struct OnTrianglePacket<'a> {
     world: &'a World,
     /// The rays' common `t_max`.
@@ -271,7 +310,12 @@ struct OnTrianglePacket<'a> {
     /// The packet's origins and directions in lanes: those of the queries
     /// of its rays (`prepare` moved none of them).
     rays: &'a Rays16,
-    best: [Closest; PACKET],
+    /// Bit `r` set when ray `r` has hit a triangle.
+    found: u32,
+    /// Ray `r`'s best triangle and hit (meaningful where `found` says).
+    tri: [u32; PACKET],
+    alpha: [f32; PACKET],
+    beta: [f32; PACKET],
     /// Rays that met a hit at exactly their best distance so far.
     ties: u32,
 }
@@ -285,20 +329,68 @@ impl<'a> OnTrianglePacket<'a> {
             world,
             t_max,
             rays,
-            best: [Closest::none(t_max); PACKET],
+            found: 0,
+            tri: [0; PACKET],
+            alpha: [0.0; PACKET],
+            beta: [0.0; PACKET],
             ties: 0,
         }
     }
 
-    /// Ray `r` is offered its hit of triangle `tri` (as `World::test_triangles`
-    /// does); an exact tie with its best so far is remembered.
+    /// Ray `r`'s best so far (see the type's comment).
     #[inline(always)]
-    fn offer(&mut self, r: usize, tri: usize, hit: TriHit) {
-        let best = &mut self.best[r];
-        if hit.t == best.t && !matches!(best.found, Found::Nothing) {
-            self.ties |= 1 << r;
+    fn best(&self, r: usize, bound: &[f32; PACKET]) -> Closest {
+        Closest {
+            t: bound[r],
+            found: if self.found >> r & 1 == 1 {
+                let hit = TriHit {
+                    t: bound[r],
+                    alpha: self.alpha[r],
+                    beta: self.beta[r],
+                };
+                Found::Triangle(self.tri[r], hit)
+            } else {
+                Found::Nothing
+            },
         }
-        best.offer(hit.t, Found::Triangle(tri as u32, hit), self.world);
+    }
+
+    /// `Closest::limit` of every ray's best: `next_up` of its distance once
+    /// it has a hit (a positive finite distance, so the next float up is
+    /// the next bit pattern, as `f32::next_up` makes it), else `t_max`.
+    #[inline(always)]
+    fn limits(&self, bound: &[f32; PACKET]) -> [f32; PACKET] {
+        std::array::from_fn(|r| {
+            if self.found >> r & 1 == 1 {
+                f32::from_bits(bound[r].to_bits() + 1)
+            } else {
+                self.t_max
+            }
+        })
+    }
+
+    /// Ray `r` is offered its hit of triangle `tri` (`Closest::offer`, as
+    /// `World::test_triangles` does); an exact tie with its best so far is
+    /// remembered.
+    #[inline(always)]
+    fn offer(&mut self, r: usize, tri: usize, hit: TriHit, bound: &mut [f32; PACKET]) {
+        let tri = tri as u32;
+        let better = if self.found >> r & 1 == 0 {
+            true
+        } else if hit.t == bound[r] {
+            self.ties |= 1 << r;
+            let objects = &self.world.tris.objects;
+            objects[tri as usize] < objects[self.tri[r] as usize]
+        } else {
+            hit.t < bound[r]
+        };
+        if better {
+            self.found |= 1 << r;
+            bound[r] = hit.t;
+            self.tri[r] = tri;
+            self.alpha[r] = hit.alpha;
+            self.beta[r] = hit.beta;
+        }
     }
 
     /// The leaf one ray at a time, all its triangles in one kernel call.
@@ -313,6 +405,7 @@ impl<'a> OnTrianglePacket<'a> {
         let tris = self.world.tris.block(block as usize);
         let first = block as usize * LANES;
         let in_leaf = (1u32 << count) - 1;
+        let limit = self.limits(bound);
         let mut rays = rays;
         while rays != 0 {
             let r = rays.trailing_zeros() as usize;
@@ -320,15 +413,13 @@ impl<'a> OnTrianglePacket<'a> {
             let lane = |v: &[[f32; PACKET]; 3]| Vec3::new(v[0][r], v[1][r], v[2][r]);
             let (o, d) = (lane(&self.rays.o), lane(&self.rays.d));
             let mut lanes = TriLanes::default();
-            let limit = self.best[r].limit(self.t_max);
-            let mut mask = K::triangles(tris, o, d, limit, &mut lanes) & in_leaf;
+            let mut mask = K::triangles(tris, o, d, limit[r], &mut lanes) & in_leaf;
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 let hit = TriHit::from_lanes(&lanes.t, &lanes.alpha, &lanes.beta, i);
-                self.offer(r, first + i, hit);
+                self.offer(r, first + i, hit, bound);
             }
-            bound[r] = self.best[r].t;
         }
     }
 
@@ -345,7 +436,7 @@ impl<'a> OnTrianglePacket<'a> {
     ) {
         let tris = self.world.tris.block(block as usize);
         let first = block as usize * LANES;
-        let limit: [f32; PACKET] = std::array::from_fn(|r| self.best[r].limit(self.t_max));
+        let limit = self.limits(bound);
         let mut hits = RayHits16::default();
         for i in 0..(count as usize).min(LANES) {
             let corner =
@@ -356,14 +447,8 @@ impl<'a> OnTrianglePacket<'a> {
                 let r = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 let hit = TriHit::from_lanes(&hits.t, &hits.alpha, &hits.beta, r);
-                self.offer(r, first + i, hit);
+                self.offer(r, first + i, hit, bound);
             }
-        }
-        let mut rays = rays;
-        while rays != 0 {
-            let r = rays.trailing_zeros() as usize;
-            rays &= rays - 1;
-            bound[r] = self.best[r].t;
         }
     }
 }
@@ -728,13 +813,24 @@ mod tests {
             }
             assert_eq!(a.ties, b.ties);
             ties += a.ties.count_ones();
-            for (x, y) in a.best.iter().zip(&b.best) {
-                let key = |c: &Closest| match c.found {
-                    Found::Triangle(i, h) => Some((i, [h.t, h.alpha, h.beta].map(f32::to_bits))),
-                    _ => None,
-                };
-                assert_eq!(key(x), key(y));
-                hits += key(x).is_some() as usize;
+            let key = |c: &Closest| match c.found {
+                Found::Triangle(i, h) => Some((i, [c.t, h.t, h.alpha, h.beta].map(f32::to_bits))),
+                _ => None,
+            };
+            for (r, ray) in chunk.iter().enumerate() {
+                let (x, y) = (a.best(r, &bound_a), b.best(r, &bound_b));
+                assert_eq!(key(&x), key(&y));
+                // The single ray's own leaf test over the blocks it was shown.
+                let q = Query::unshifted(ray, 6.0);
+                let mut want = Closest::none(6.0);
+                for block in 0..(w.tris.slots() / LANES) as u32 {
+                    if masks[block as usize % masks.len()] >> r & 1 == 1 {
+                        w.test_triangles::<Portable>(block, LANES as u32, &q, &mut want, false);
+                    }
+                }
+                assert_eq!(key(&x), key(&want), "packet {k} ray {r}");
+                assert_eq!(x.t.to_bits(), want.t.to_bits());
+                hits += key(&x).is_some() as usize;
             }
         }
         assert!(hits > 50 && packets > 8, "{hits} {ties} {packets}");
