@@ -22,6 +22,7 @@ use super::{
     ray_lanes512::{has_avx512, Avx512},
     simd::Avx2,
 };
+use crate::geometry::Ray;
 use glam::Vec3;
 use std::cell::OnceCell;
 
@@ -50,6 +51,16 @@ pub struct Packet {
     inv_hi: [f32; 3],
 }
 
+/// Smallest and largest component of a packet's lanes, per axis: origins
+/// on axes 0-2, directions on 3-5 (as a left-to-right fold would find them,
+/// up to the sign of a zero), and whether every origin is finite and no
+/// direction component NaN.
+pub(super) struct LaneRanges {
+    pub lo: [f32; 6],
+    pub hi: [f32; 6],
+    pub usable: bool,
+}
+
 impl Packet {
     /// The rays `ray(i)` (origin, direction) of the lanes set in `active`
     /// (nonzero, below `1 << PACKET`); `None` when their direction signs
@@ -74,27 +85,42 @@ impl Packet {
                 rays.d[a][lane] = d[a];
             }
         }
-        let mut near = [0; 3];
-        let (mut o_lo, mut o_hi) = ([0.0; 3], [0.0; 3]);
-        let (mut d_lo, mut d_hi) = ([0.0; 3], [0.0; 3]);
-        let (mut inv_lo, mut inv_hi) = ([0.0; 3], [0.0; 3]);
+        let mut ranges = LaneRanges {
+            lo: [0.0; 6],
+            hi: [0.0; 6],
+            usable: true,
+        };
         for a in 0..3 {
             // No early exits: whole-axis folds vectorise.
-            let usable = (rays.o[a].iter().fold(true, |f, v| f & v.is_finite()))
+            ranges.usable &= (rays.o[a].iter().fold(true, |f, v| f & v.is_finite()))
                 & rays.d[a].iter().fold(true, |f, v| f & !v.is_nan());
-            (o_lo[a], o_hi[a]) = range(&rays.o[a]);
-            (d_lo[a], d_hi[a]) = range(&rays.d[a]);
-            // `x ↦ round(1 / x)` is monotone (decreasing) on each side of
-            // zero: when the signs agree, the inverses' range is that of the
-            // range's ends, and they are all finite when those two are.
-            (inv_lo[a], inv_hi[a]) = (1.0 / d_hi[a], 1.0 / d_lo[a]);
+            (ranges.lo[a], ranges.hi[a]) = range(&rays.o[a]);
+            (ranges.lo[3 + a], ranges.hi[3 + a]) = range(&rays.d[a]);
+        }
+        Packet::from_lanes(active, rays, &ranges)
+    }
+
+    /// The packet of `rays` (every lane set in `active` holds a ray, the
+    /// others repeat one of them) with their `ranges`; `None` as for `new`.
+    #[inline(always)]
+    pub(super) fn from_lanes(active: u32, rays: Rays16, ranges: &LaneRanges) -> Option<Packet> {
+        let o_lo = [ranges.lo[0], ranges.lo[1], ranges.lo[2]];
+        let o_hi = [ranges.hi[0], ranges.hi[1], ranges.hi[2]];
+        let d_lo = [ranges.lo[3], ranges.lo[4], ranges.lo[5]];
+        let d_hi = [ranges.hi[3], ranges.hi[4], ranges.hi[5]];
+        // `x ↦ round(1 / x)` is monotone (decreasing) on each side of zero:
+        // when the signs agree, the inverses' range is that of the range's
+        // ends, and they are all finite when those two are.
+        let inv_lo = d_hi.map(|d| 1.0 / d);
+        let inv_hi = d_lo.map(|d| 1.0 / d);
+        let mut near = [0; 3];
+        let mut usable = ranges.usable;
+        for a in 0..3 {
             let mixed = d_lo[a] < 0.0 && d_hi[a] > 0.0;
-            if !usable || mixed || !inv_lo[a].is_finite() || !inv_hi[a].is_finite() {
-                return None;
-            }
+            usable &= !mixed & inv_lo[a].is_finite() & inv_hi[a].is_finite();
             near[a] = 2 * a + (d_hi[a] < 0.0) as usize;
         }
-        Some(Packet {
+        usable.then_some(Packet {
             active,
             rays,
             inv_dir: OnceCell::new(),
@@ -324,6 +350,15 @@ pub trait PacketKernel: RayLanesKernel {
     #[inline(always)]
     fn ray_passes(rays: u32) -> u32 {
         (rays & 0xFF != 0) as u32 + (rays >> 8 != 0) as u32
+    }
+
+    /// `Packet::new` of the first `rays.len().min(PACKET)` rays (nonzero),
+    /// the same packet.
+    #[inline(always)]
+    fn packet_of(rays: &[Ray]) -> Option<Packet> {
+        let n = rays.len().min(PACKET);
+        let all = if n == 0 { 0 } else { u32::MAX >> (32 - n) };
+        Packet::new(all, |i| (rays[i].origin, rays[i].dir))
     }
 }
 
@@ -622,6 +657,75 @@ mod tests {
                 assert_eq!((p.inv_lo[a], p.inv_hi[a]), (lo, hi), "round {round}");
                 let want: Vec<u32> = inv.iter().map(|v| v[a].to_bits()).collect();
                 assert_eq!(p.inv_dir()[a].map(f32::to_bits).to_vec(), want);
+            }
+        }
+        assert!(kept > 5000 && refused > 1000, "{kept} {refused}");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn avx512_packet_of(rays: &[Ray]) -> Option<Packet> {
+        <Avx512 as PacketKernel>::packet_of(rays)
+    }
+
+    /// Every field of two packets (lanes bit for bit, ranges as numbers:
+    /// the reductions may differ in the sign of a zero).
+    fn same_packets(a: &Packet, b: &Packet) -> bool {
+        let bits = |r: &Rays16| [r.o, r.d].map(|v| v.map(|l| l.map(f32::to_bits)));
+        a.active == b.active
+            && bits(&a.rays) == bits(&b.rays)
+            && a.near == b.near
+            && [a.o_lo, a.o_hi, a.d_lo, a.d_hi, a.inv_lo, a.inv_hi]
+                == [b.o_lo, b.o_hi, b.d_lo, b.d_hi, b.inv_lo, b.inv_hi]
+    }
+
+    /// Each kernel's `packet_of` is `Packet::new` of the same rays: whole
+    /// and short slices, coherent and unrelated rays, awkward components.
+    #[test]
+    fn every_kernels_packet_setup_is_packet_new() {
+        let mut rng = Rng(0x5851F42D4C957F2D);
+        let (mut kept, mut refused) = (0, 0);
+        for round in 0..20000 {
+            let (o, d) = (rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0));
+            let shared = round % 3 == 0;
+            let rays: Vec<Ray> = (0..PACKET + 1)
+                .map(|_| {
+                    let jitter = Vec3::new(rng.f(-0.1, 0.1), rng.f(-0.1, 0.1), 0.0);
+                    match round % 5 {
+                        0 => Ray::new(rng.tricky_vec(-3.0, 3.0), rng.tricky_vec(-1.0, 1.0)),
+                        _ if shared => Ray::new(o, d + jitter),
+                        _ => Ray::new(o + jitter, d + jitter),
+                    }
+                })
+                .collect();
+            let n = if round % 7 == 0 {
+                round % PACKET + 1
+            } else {
+                PACKET + round % 2
+            };
+            let slice = &rays[..n];
+            let m = n.min(PACKET);
+            let want = Packet::new(u32::MAX >> (32 - m), |i| (rays[i].origin, rays[i].dir));
+            let mut got = vec![<Portable as PacketKernel>::packet_of(slice)];
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                got.push(<Avx2 as PacketKernel>::packet_of(slice));
+            }
+            #[cfg(target_arch = "x86_64")]
+            if has_avx512() {
+                // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
+                got.push(unsafe { avx512_packet_of(slice) });
+            }
+            for g in &got {
+                match (g, &want) {
+                    (Some(g), Some(w)) => assert!(same_packets(g, w), "round {round}"),
+                    (None, None) => {}
+                    _ => panic!("round {round}: {} vs {}", g.is_some(), want.is_some()),
+                }
+            }
+            match want {
+                Some(_) => kept += 1,
+                None => refused += 1,
             }
         }
         assert!(kept > 5000 && refused > 1000, "{kept} {refused}");

@@ -6,13 +6,15 @@
 //! are bit-identical; the single ray's eight-lane kernels are AVX2's.
 //! Chosen at run time (`has_avx512`).
 
-use super::packet::{frustum_avx, Packet, PacketKernel, PACKET};
+use super::packet::{frustum_avx, LaneRanges, Packet, PacketKernel, PACKET};
 use super::simd::{
     has_avx2, Avx2, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
     TriLanes, FAR_SCALE, LANES, RAYS,
 };
+use crate::geometry::Ray;
 use glam::Vec3;
 use std::arch::x86_64::*;
+use std::mem::{offset_of, size_of};
 
 /// Only used inside functions compiled with `avx512f,avx2,fma` enabled,
 /// after `has_avx512` said so.
@@ -26,6 +28,17 @@ pub fn has_avx512() -> bool {
 
 // A packet's rays are one register's lanes.
 const _: () = assert!(PACKET == RAYS && RAYS == 16);
+
+// `Avx512::packet_of` reads sixteen rays as 96 floats: each ray its
+// origin's and its direction's x, y, z, nothing between.
+const _: () = assert!(
+    size_of::<Ray>() == 24
+        && offset_of!(Ray, origin) == 0
+        && offset_of!(Ray, dir) == 12
+        && offset_of!(Vec3, x) == 0
+        && offset_of!(Vec3, y) == 4
+        && offset_of!(Vec3, z) == 8
+);
 
 impl Kernel for Avx512 {
     type Ray = <Avx2 as Kernel>::Ray;
@@ -182,6 +195,61 @@ impl PacketKernel for Avx512 {
     #[inline(always)]
     fn ray_passes(_rays: u32) -> u32 {
         1
+    }
+
+    /// `Packet::new` of sixteen rays, set up in registers: the rays' 96
+    /// floats are six loads, each component's sixteen lanes three
+    /// two-register permutes, its range two reductions (fewer rays take the
+    /// portable setup).
+    #[inline(always)]
+    fn packet_of(rays: &[Ray]) -> Option<Packet> {
+        let Some(rays) = rays.first_chunk::<PACKET>() else {
+            let n = rays.len().min(PACKET);
+            let all = if n == 0 { 0 } else { u32::MAX >> (32 - n) };
+            return Packet::new(all, |i| (rays[i].origin, rays[i].dir));
+        };
+        // SAFETY: as in `triangle_rays`; the six loads read the 384 bytes
+        // of `rays`, which are 96 floats (the assertion above).
+        unsafe {
+            let f = rays.as_ptr() as *const f32;
+            let r: [__m512; 6] = std::array::from_fn(|m| _mm512_loadu_ps(f.add(16 * m)));
+            // Component `k` of ray `j` is float `6j + k`: in `r[0..2]` below
+            // 32, `r[2..4]` below 64, else `r[4..6]` (the permutes read the
+            // index's low five bits, its place in the pair).
+            let six_j = _mm512_mullo_epi32(
+                _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                _mm512_set1_epi32(6),
+            );
+            let mut lanes = Rays16::default();
+            let mut ranges = LaneRanges {
+                lo: [0.0; 6],
+                hi: [0.0; 6],
+                usable: true,
+            };
+            for k in 0..6 {
+                let at = _mm512_add_epi32(six_j, _mm512_set1_epi32(k as i32));
+                let in_second = _mm512_cmpge_epi32_mask(at, _mm512_set1_epi32(32));
+                let in_third = _mm512_cmpge_epi32_mask(at, _mm512_set1_epi32(64));
+                let mut v = _mm512_permutex2var_ps(r[0], at, r[1]);
+                v = _mm512_mask_mov_ps(v, in_second, _mm512_permutex2var_ps(r[2], at, r[3]));
+                v = _mm512_mask_mov_ps(v, in_third, _mm512_permutex2var_ps(r[4], at, r[5]));
+                let (out, fine) = if k < 3 {
+                    // Origins finite (NaN fails the ordered compare).
+                    let finite = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(
+                        _mm512_abs_ps(v),
+                        _mm512_set1_ps(f32::INFINITY),
+                    );
+                    (&mut lanes.o[k], finite)
+                } else {
+                    (&mut lanes.d[k - 3], _mm512_cmp_ps_mask::<_CMP_ORD_Q>(v, v))
+                };
+                _mm512_storeu_ps(out.as_mut_ptr(), v);
+                ranges.usable &= fine == 0xFFFF;
+                ranges.lo[k] = _mm512_reduce_min_ps(v);
+                ranges.hi[k] = _mm512_reduce_max_ps(v);
+            }
+            Packet::from_lanes(0xFFFF, lanes, &ranges)
+        }
     }
 }
 

@@ -179,7 +179,7 @@ impl World {
             return 0;
         }
         let all = (1 << n) - 1;
-        let Some(mut packet) = Packet::new(all, |i| (rays[i].origin, rays[i].dir)) else {
+        let Some(mut packet) = K::packet_of(&rays[..n]) else {
             self.intersect_each(&rays[..n], t_max, out);
             return 0;
         };
