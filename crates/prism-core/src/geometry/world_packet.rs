@@ -206,21 +206,31 @@ impl World {
         self.tri_bvh
             .closest_packet_with::<K>(&packet, &mut bound, &mut leaves);
         single |= leaves.ties;
-        for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
-            *out = if single >> i & 1 == 1 {
-                A::single(self, ray, t_max)
-            } else if self.shapes.is_empty() {
-                (leaves.found >> i & 1 == 1).then(|| {
+        // Three loops, so that no answer is built in a temporary that
+        // another branch shares (copying it out in pieces stalled on store
+        // forwarding): the triangles' answers, or the shapes searched from
+        // them, then the rays handed back, over those answers.
+        if self.shapes.is_empty() {
+            for (i, out) in out.iter_mut().enumerate().take(n) {
+                *out = (leaves.found >> i & 1 == 1).then(|| {
                     let hit = TriHit {
                         t: bound[i],
                         alpha: leaves.alpha[i],
                         beta: leaves.beta[i],
                     };
                     A::of_triangle(self, leaves.tri[i], hit)
-                })
-            } else {
-                A::from_best(self, ray, t_max, &leaves.best(i, &bound))
-            };
+                });
+            }
+        } else {
+            for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
+                *out = A::from_best(self, ray, t_max, &leaves.best(i, &bound));
+            }
+        }
+        let mut handed_back = single;
+        while handed_back != 0 {
+            let i = handed_back.trailing_zeros() as usize;
+            handed_back &= handed_back - 1;
+            out[i] = A::single(self, &rays[i], t_max);
         }
         leaves.ties
     }
