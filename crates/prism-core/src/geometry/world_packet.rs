@@ -160,8 +160,9 @@ impl World {
         t_max: f32,
         out: &mut [Option<A>],
     ) {
-        for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
-            self.intersect_sixteen::<K, A>(rays, t_max, out);
+        for (k, (packet, out)) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)).enumerate() {
+            prefetch_rays(rays, (k + PREFETCH_AHEAD) * PACKET);
+            self.intersect_sixteen::<K, A>(packet, t_max, out);
         }
     }
 
@@ -297,6 +298,27 @@ impl World {
         // here answers "maybe": the rays then go through `prepare`).
         start <= diag
     }
+}
+
+/// Packets ahead of the one traced whose rays are fetched into the cache
+/// (a frame's rays are read once, from memory).
+const PREFETCH_AHEAD: usize = 4;
+
+/// Starts loading the sixteen rays from `rays[first]` into the cache.
+#[inline(always)]
+fn prefetch_rays(rays: &[Ray], first: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let start = rays.as_ptr().wrapping_add(first).cast::<i8>();
+        for line in (0..PACKET * std::mem::size_of::<Ray>()).step_by(64) {
+            // SAFETY: prefetching reads nothing and never faults, even for
+            // an address outside the slice.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(start.wrapping_add(line)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (rays, first);
 }
 
 /// Leaves of the triangle BVH shown to a packet: the rays passed in test
