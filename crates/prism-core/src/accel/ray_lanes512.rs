@@ -8,8 +8,8 @@
 
 use super::packet::{frustum_avx, LaneRanges, Packet, PacketKernel, PACKET};
 use super::simd::{
-    has_avx2, Avx2, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
-    TriLanes, FAR_SCALE, LANES, RAYS,
+    has_avx2, Avx2, BestHits16, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel,
+    Rays16, TriLanes, FAR_SCALE, LANES, RAYS,
 };
 use crate::geometry::Ray;
 use glam::Vec3;
@@ -154,6 +154,33 @@ impl RayLanesKernel for Avx512 {
                 _mm512_storeu_ps(out.beta.as_mut_ptr(), beta);
             }
             ok as u32
+        }
+    }
+
+    /// The portable `take_nearer` in masked compares and stores.
+    #[inline(always)]
+    fn take_nearer(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        // SAFETY: as in `triangle_rays`; every load and store is of a whole
+        // sixteen-lane array.
+        unsafe {
+            let (hit, known) = (hit as u16, (hit & found) as u16);
+            let (new_t, old_t) = (load(&hits.t), load(t));
+            let ties = _mm512_mask_cmp_ps_mask::<_CMP_EQ_OQ>(known, new_t, old_t);
+            let nearer = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(known, new_t, old_t);
+            let take = (hit & !known) | nearer;
+            _mm512_mask_storeu_ps(t.as_mut_ptr(), take, new_t);
+            _mm512_mask_storeu_ps(best.alpha.as_mut_ptr(), take, load(&hits.alpha));
+            _mm512_mask_storeu_ps(best.beta.as_mut_ptr(), take, load(&hits.beta));
+            let slots = _mm512_set1_epi32(slot as i32);
+            _mm512_mask_storeu_epi32(best.tri.as_mut_ptr().cast(), take, slots);
+            ties as u32
         }
     }
 }
@@ -339,6 +366,62 @@ mod tests {
             }
         }
         assert!(hits > 2000, "{hits}");
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn take_nearer_512(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        Avx512::take_nearer(hits, hit, found, slot, t, best)
+    }
+
+    /// Offers of hits nearer, farther and at exactly the best distance, to
+    /// rays with and without a best: the masked stores leave every lane as
+    /// the portable loop does.
+    #[test]
+    fn take_nearer_agrees_with_the_portable_offers() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0x2F3B_4C5D_6E7F_8091);
+        let (mut taken, mut tied) = (0, 0);
+        for round in 0..20000 {
+            let mut hits = RayHits16::default();
+            let mut t = [0.0; RAYS];
+            let mut best = BestHits16::default();
+            for r in 0..RAYS {
+                t[r] = rng.f(0.5, 2.0);
+                best.alpha[r] = rng.f(0.0, 1.0);
+                best.beta[r] = rng.f(0.0, 1.0);
+                best.tri[r] = rng.f(0.0, 1000.0) as u32;
+                hits.t[r] = match rng.f(0.0, 3.0) as u32 {
+                    0 => t[r],
+                    _ => rng.f(0.5, 2.0),
+                };
+                hits.alpha[r] = rng.f(0.0, 1.0);
+                hits.beta[r] = rng.f(0.0, 1.0);
+            }
+            let hit = subset(&mut rng, round);
+            let found = subset(&mut rng, round + 1);
+            let slot = round as u32;
+            let (mut t2, mut best2) = (t, best);
+            let want = Portable::take_nearer(&hits, hit, found, slot, &mut t, &mut best);
+            // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+            let got = unsafe { take_nearer_512(&hits, hit, found, slot, &mut t2, &mut best2) };
+            assert_eq!(got, want, "round {round}");
+            assert_eq!(t.map(f32::to_bits), t2.map(f32::to_bits), "round {round}");
+            assert_eq!(best.alpha.map(f32::to_bits), best2.alpha.map(f32::to_bits));
+            assert_eq!(best.beta.map(f32::to_bits), best2.beta.map(f32::to_bits));
+            assert_eq!(best.tri, best2.tri, "round {round}");
+            taken += best.tri.iter().filter(|&&s| s == slot).count();
+            tied += want.count_ones();
+        }
+        assert!(taken > 10_000 && tied > 10_000, "{taken} {tied}");
     }
 
     #[test]

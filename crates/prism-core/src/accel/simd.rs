@@ -340,6 +340,17 @@ pub struct RayHits16 {
     pub beta: [f32; RAYS],
 }
 
+/// Sixteen rays' best triangle hits so far, in lanes (their distances are
+/// kept apart, as the packet traversal's bounds): barycentric weights and
+/// the triangle's slot.
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub struct BestHits16 {
+    pub alpha: [f32; RAYS],
+    pub beta: [f32; RAYS],
+    pub tri: [u32; RAYS],
+}
+
 /// The packet's leaf test: one triangle against sixteen rays in the
 /// lanes. Per (ray, triangle) it performs the IEEE operations of
 /// `geometry::intersect_triangle` in the same order (no fused
@@ -355,6 +366,35 @@ pub trait RayLanesKernel: Kernel {
         limit: &[f32; RAYS],
         out: &mut RayHits16,
     ) -> u32;
+
+    /// The rays set in `hit` are offered their hits `hits` of triangle
+    /// `slot`: a ray without a best yet (its bit clear in `found`), or whose
+    /// hit is nearer than its best distance `t[r]`, takes it (`t[r]` and
+    /// `best`'s lanes). Returns the rays whose hit is exactly at their best
+    /// distance, left to the caller (the order of objects decides those).
+    #[inline(always)]
+    fn take_nearer(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        let mut ties = 0;
+        for r in (0..RAYS).filter(|r| hit >> r & 1 == 1) {
+            let known = found >> r & 1 == 1;
+            if known && hits.t[r] == t[r] {
+                ties |= 1 << r;
+            } else if !known || hits.t[r] < t[r] {
+                t[r] = hits.t[r];
+                best.alpha[r] = hits.alpha[r];
+                best.beta[r] = hits.beta[r];
+                best.tri[r] = slot;
+            }
+        }
+        ties
+    }
 }
 
 impl RayLanesKernel for Portable {

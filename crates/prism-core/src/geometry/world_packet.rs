@@ -21,7 +21,9 @@ use super::{Closest, Found, Hit, Query, World};
 use crate::accel::ray_lanes512::{has_avx512, Avx512};
 #[cfg(target_arch = "x86_64")]
 use crate::accel::simd::{has_avx2, Avx2};
-use crate::accel::simd::{Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS};
+use crate::accel::simd::{
+    BestHits16, Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS,
+};
 use crate::accel::{Packet, PacketKernel, PacketVisitor, PACKET};
 use crate::geometry::triangle::TriHit;
 use crate::geometry::{Ray, SurfaceHit};
@@ -216,10 +218,10 @@ impl World {
                 *out = (leaves.found >> i & 1 == 1).then(|| {
                     let hit = TriHit {
                         t: bound[i],
-                        alpha: leaves.alpha[i],
-                        beta: leaves.beta[i],
+                        alpha: leaves.best.alpha[i],
+                        beta: leaves.best.beta[i],
                     };
-                    A::of_triangle(self, leaves.tri[i], hit)
+                    A::of_triangle(self, leaves.best.tri[i], hit)
                 });
             }
         } else {
@@ -330,7 +332,7 @@ fn prefetch_rays(rays: &[Ray], first: usize) {
 /// spelled out over the packet's lanes).
 ///
 /// Ray `r`'s best so far is `Closest { t: bound[r], found }` with `found`
-/// `Found::Triangle(tri[r], hit)` when bit `r` of `found` is set, else
+/// `Found::Triangle(best.tri[r], hit)` when bit `r` of `found` is set, else
 /// `Found::Nothing` (and `bound[r]` is still `t_max`): the traversal's
 /// bounds are the best distances, and the hits stay in lanes rather than in
 /// sixteen `Closest` records, which every packet would have to set up and
@@ -344,10 +346,8 @@ struct OnTrianglePacket<'a> {
     rays: &'a Rays16,
     /// Bit `r` set when ray `r` has hit a triangle.
     found: u32,
-    /// Ray `r`'s best triangle and hit (meaningful where `found` says).
-    tri: [u32; PACKET],
-    alpha: [f32; PACKET],
-    beta: [f32; PACKET],
+    /// Ray `r`'s best triangle and weights (meaningful where `found` says).
+    best: BestHits16,
     /// Rays that met a hit at exactly their best distance so far.
     ties: u32,
 }
@@ -362,9 +362,7 @@ impl<'a> OnTrianglePacket<'a> {
             t_max,
             rays,
             found: 0,
-            tri: [0; PACKET],
-            alpha: [0.0; PACKET],
-            beta: [0.0; PACKET],
+            best: BestHits16::default(),
             ties: 0,
         }
     }
@@ -377,10 +375,10 @@ impl<'a> OnTrianglePacket<'a> {
             found: if self.found >> r & 1 == 1 {
                 let hit = TriHit {
                     t: bound[r],
-                    alpha: self.alpha[r],
-                    beta: self.beta[r],
+                    alpha: self.best.alpha[r],
+                    beta: self.best.beta[r],
                 };
-                Found::Triangle(self.tri[r], hit)
+                Found::Triangle(self.best.tri[r], hit)
             } else {
                 Found::Nothing
             },
@@ -412,16 +410,16 @@ impl<'a> OnTrianglePacket<'a> {
         } else if hit.t == bound[r] {
             self.ties |= 1 << r;
             let objects = &self.world.tris.objects;
-            objects[tri as usize] < objects[self.tri[r] as usize]
+            objects[tri as usize] < objects[self.best.tri[r] as usize]
         } else {
             hit.t < bound[r]
         };
         if better {
             self.found |= 1 << r;
             bound[r] = hit.t;
-            self.tri[r] = tri;
-            self.alpha[r] = hit.alpha;
-            self.beta[r] = hit.beta;
+            self.best.tri[r] = tri;
+            self.best.alpha[r] = hit.alpha;
+            self.best.beta[r] = hit.beta;
         }
     }
 
@@ -474,10 +472,17 @@ impl<'a> OnTrianglePacket<'a> {
             let corner =
                 |k: usize| Vec3::new(tris.c[3 * k][i], tris.c[3 * k + 1][i], tris.c[3 * k + 2][i]);
             let tri = [corner(0), corner(1), corner(2)];
-            let mut mask = K::triangle_rays(self.rays, rays, tri, &limit, &mut hits);
-            while mask != 0 {
-                let r = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
+            let hit = K::triangle_rays(self.rays, rays, tri, &limit, &mut hits);
+            if hit == 0 {
+                continue;
+            }
+            // The rays' offers, all at once but for exact ties.
+            let slot = (first + i) as u32;
+            let mut ties = K::take_nearer(&hits, hit, self.found, slot, bound, &mut self.best);
+            self.found |= hit;
+            while ties != 0 {
+                let r = ties.trailing_zeros() as usize;
+                ties &= ties - 1;
                 let hit = TriHit::from_lanes(&hits.t, &hits.alpha, &hits.beta, r);
                 self.offer(r, first + i, hit, bound);
             }
