@@ -43,6 +43,8 @@ pub struct Packet {
     /// Per axis, the index into `Boxes8::b` of the plane every ray meets
     /// first (the far one is `near ^ 1`).
     near: [usize; 3],
+    /// Every ray starts at the same point (`o_lo == o_hi`).
+    shared: bool,
     o_lo: [f32; 3],
     o_hi: [f32; 3],
     d_lo: [f32; 3],
@@ -125,6 +127,7 @@ impl Packet {
             rays,
             inv_dir: OnceCell::new(),
             near,
+            shared: o_lo == o_hi,
             o_lo,
             o_hi,
             d_lo,
@@ -175,7 +178,7 @@ impl Packet {
     /// the corners of the packet's ranges bound every ray's distances.
     #[inline(always)]
     fn frustum_boxes(&self, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
-        if self.o_lo == self.o_hi {
+        if self.shared {
             self.frustum_boxes_from::<true>(boxes, t_max, near)
         } else {
             self.frustum_boxes_from::<false>(boxes, t_max, near)
@@ -390,7 +393,7 @@ pub(super) mod frustum_avx {
         t_max: f32,
         near: &mut [f32; LANES],
     ) -> u32 {
-        let shared = packet.o_lo == packet.o_hi;
+        let shared = packet.shared;
         let mut lo = _mm256_setzero_ps();
         let mut hi = _mm256_set1_ps(t_max);
         for a in 0..3 {
@@ -675,6 +678,7 @@ mod tests {
         a.active == b.active
             && bits(&a.rays) == bits(&b.rays)
             && a.near == b.near
+            && a.shared == b.shared
             && [a.o_lo, a.o_hi, a.d_lo, a.d_hi, a.inv_lo, a.inv_hi]
                 == [b.o_lo, b.o_hi, b.d_lo, b.d_hi, b.inv_lo, b.inv_hi]
     }

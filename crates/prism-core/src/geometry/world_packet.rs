@@ -191,9 +191,7 @@ impl World {
             // Moved rays keep the single-ray path (their origins are far
             // apart); the packet goes on without them. The others' queries
             // are their rays, unshifted.
-            for (i, ray) in rays.iter().enumerate().take(n) {
-                single |= ((self.prepare(ray, t_max).t_shift != 0.0) as u32) << i;
-            }
+            single = self.moved_rays(&rays[..n], t_max);
             if single != 0 {
                 match Packet::new(all & !single, |i| (rays[i].origin, rays[i].dir)) {
                     Some(p) => packet = p,
@@ -238,6 +236,19 @@ impl World {
         leaves.ties
     }
 
+    /// Bit `i` set when `prepare` moves `rays[i]`. Cold and out of line:
+    /// rarely needed, and inlined, `prepare`'s square root was hoisted to
+    /// the start of every packet query.
+    #[cold]
+    #[inline(never)]
+    fn moved_rays(&self, rays: &[Ray], t_max: f32) -> u32 {
+        let mut moved = 0;
+        for (i, ray) in rays.iter().enumerate().take(PACKET) {
+            moved |= ((self.prepare(ray, t_max).t_shift != 0.0) as u32) << i;
+        }
+        moved
+    }
+
     /// The single-ray query of every ray, one at a time.
     fn intersect_each<A: PacketAnswer>(&self, rays: &[Ray], t_max: f32, out: &mut [Option<A>]) {
         for (ray, out) in rays.iter().zip(out) {
@@ -276,6 +287,10 @@ impl World {
     /// `(plane - o) · (1 / d)` into the bounds is, with `prepare`'s own
     /// operations (rounding is monotone), at most the
     /// largest over the corners of the packet's origin and direction ranges.
+    /// Cold and out of line: rarely needed, and inlined, its square root
+    /// was hoisted to the start of every packet query.
+    #[cold]
+    #[inline(never)]
     fn none_moved_exactly(&self, packet: &Packet) -> bool {
         if self.bounds.is_empty() {
             return true;
