@@ -394,13 +394,13 @@ mod tests {
             let mut hits = RayHits16::default();
             let mut t = [0.0; RAYS];
             let mut best = BestHits16::default();
-            for r in 0..RAYS {
-                t[r] = rng.f(0.5, 2.0);
+            for (r, t) in t.iter_mut().enumerate() {
+                *t = rng.f(0.5, 2.0);
                 best.alpha[r] = rng.f(0.0, 1.0);
                 best.beta[r] = rng.f(0.0, 1.0);
                 best.tri[r] = rng.f(0.0, 1000.0) as u32;
                 hits.t[r] = match rng.f(0.0, 3.0) as u32 {
-                    0 => t[r],
+                    0 => *t,
                     _ => rng.f(0.5, 2.0),
                 };
                 hits.alpha[r] = rng.f(0.0, 1.0);
