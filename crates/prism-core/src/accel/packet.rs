@@ -342,6 +342,12 @@ pub trait PacketKernel: RayLanesKernel {
         packet.rays_in_box(boxes, lane, bound)
     }
 
+    /// `Packet::widest` (the same number, up to the sign of a zero).
+    #[inline(always)]
+    fn widest(packet: &Packet, bound: &[f32; PACKET]) -> f32 {
+        packet.widest(bound)
+    }
+
     /// `Packet::frustum_boxes` (the same operations).
     #[inline(always)]
     fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -487,7 +493,7 @@ impl Bvh {
         };
         // Where the box of `at` is; `None` for a root leaf (no box to test).
         let mut at_box: Option<(u32, u32)> = None;
-        let mut widest = packet.widest(bound);
+        let mut widest = K::widest(packet, bound);
         let mut stack = Stack::<Waiting>::new();
         loop {
             if let Some((start, count)) = leaf_of(at) {
@@ -500,7 +506,7 @@ impl Bvh {
                 };
                 if rays != 0 {
                     visitor.leaf::<K>(start, count, rays, bound);
-                    widest = packet.widest(bound);
+                    widest = K::widest(packet, bound);
                 }
             } else {
                 let (boxes, child, valid) = self.node_parts(at);

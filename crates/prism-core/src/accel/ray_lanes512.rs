@@ -211,6 +211,18 @@ impl PacketKernel for Avx512 {
         }
     }
 
+    /// The bounds in one register, a masked reduction.
+    #[inline(always)]
+    fn widest(packet: &Packet, bound: &[f32; PACKET]) -> f32 {
+        // SAFETY: as in `triangle_rays`.
+        unsafe {
+            let b = load(bound);
+            let usable = _mm512_mask_cmp_ps_mask::<_CMP_ORD_Q>(packet.active() as u16, b, b);
+            let none = _mm512_set1_ps(f32::NEG_INFINITY);
+            _mm512_reduce_max_ps(_mm512_mask_blend_ps(usable, none, b))
+        }
+    }
+
     /// AVX2's version (eight boxes are one 256-bit register).
     #[inline(always)]
     fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -422,6 +434,45 @@ mod tests {
             tied += want.count_ones();
         }
         assert!(taken > 10_000 && tied > 10_000, "{taken} {tied}");
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn widest_512(p: &Packet, bound: &[f32; PACKET]) -> f32 {
+        Avx512::widest(p, bound)
+    }
+
+    /// The largest usable bound of the packet's rays, as the portable fold
+    /// finds it, over NaN, infinite and equal bounds and partial packets.
+    #[test]
+    fn widest_agrees_with_the_portable_fold() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0x6A09_E667_F3BC_C908);
+        let mut nans = 0;
+        for round in 0..20000 {
+            let rays = rays(&mut rng, round);
+            let Some(p) = Packet::new(subset(&mut rng, round), |i| rays[i]) else {
+                continue;
+            };
+            let mut bound = limits(&mut rng);
+            for b in bound.iter_mut() {
+                match rng.f(0.0, 10.0) as u32 {
+                    0 => *b = f32::NAN,
+                    1 => *b = 1.0,
+                    _ => {}
+                }
+            }
+            nans += bound.iter().filter(|b| b.is_nan()).count();
+            let want = <Portable as PacketKernel>::widest(&p, &bound);
+            // SAFETY: as above.
+            let got = unsafe { widest_512(&p, &bound) };
+            assert!(
+                got == want || got.is_nan() && want.is_nan(),
+                "round {round}"
+            );
+        }
+        assert!(nans > 1000, "{nans}");
     }
 
     #[test]
