@@ -6,13 +6,15 @@
 //! are bit-identical; the single ray's eight-lane kernels are AVX2's.
 //! Chosen at run time (`has_avx512`).
 
-use super::packet::{frustum_avx, Packet, PacketKernel, PACKET};
+use super::packet::{frustum_avx, LaneRanges, Packet, PacketKernel, PACKET};
 use super::simd::{
-    has_avx2, Avx2, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
-    TriLanes, FAR_SCALE, LANES, RAYS,
+    has_avx2, Avx2, BestHits16, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel,
+    Rays16, TriLanes, FAR_SCALE, LANES, RAYS,
 };
+use crate::geometry::Ray;
 use glam::Vec3;
 use std::arch::x86_64::*;
+use std::mem::{offset_of, size_of};
 
 /// Only used inside functions compiled with `avx512f,avx2,fma` enabled,
 /// after `has_avx512` said so.
@@ -26,6 +28,17 @@ pub fn has_avx512() -> bool {
 
 // A packet's rays are one register's lanes.
 const _: () = assert!(PACKET == RAYS && RAYS == 16);
+
+// `Avx512::packet_of` reads sixteen rays as 96 floats: each ray its
+// origin's and its direction's x, y, z, nothing between.
+const _: () = assert!(
+    size_of::<Ray>() == 24
+        && offset_of!(Ray, origin) == 0
+        && offset_of!(Ray, dir) == 12
+        && offset_of!(Vec3, x) == 0
+        && offset_of!(Vec3, y) == 4
+        && offset_of!(Vec3, z) == 8
+);
 
 impl Kernel for Avx512 {
     type Ray = <Avx2 as Kernel>::Ray;
@@ -143,6 +156,33 @@ impl RayLanesKernel for Avx512 {
             ok as u32
         }
     }
+
+    /// The portable `take_nearer` in masked compares and stores.
+    #[inline(always)]
+    fn take_nearer(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        // SAFETY: as in `triangle_rays`; every load and store is of a whole
+        // sixteen-lane array.
+        unsafe {
+            let (hit, known) = (hit as u16, (hit & found) as u16);
+            let (new_t, old_t) = (load(&hits.t), load(t));
+            let ties = _mm512_mask_cmp_ps_mask::<_CMP_EQ_OQ>(known, new_t, old_t);
+            let nearer = _mm512_mask_cmp_ps_mask::<_CMP_LT_OQ>(known, new_t, old_t);
+            let take = (hit & !known) | nearer;
+            _mm512_mask_storeu_ps(t.as_mut_ptr(), take, new_t);
+            _mm512_mask_storeu_ps(best.alpha.as_mut_ptr(), take, load(&hits.alpha));
+            _mm512_mask_storeu_ps(best.beta.as_mut_ptr(), take, load(&hits.beta));
+            let slots = _mm512_set1_epi32(slot as i32);
+            _mm512_mask_storeu_epi32(best.tri.as_mut_ptr().cast(), take, slots);
+            ties as u32
+        }
+    }
 }
 
 impl PacketKernel for Avx512 {
@@ -171,6 +211,18 @@ impl PacketKernel for Avx512 {
         }
     }
 
+    /// The bounds in one register, a masked reduction.
+    #[inline(always)]
+    fn widest(packet: &Packet, bound: &[f32; PACKET]) -> f32 {
+        // SAFETY: as in `triangle_rays`.
+        unsafe {
+            let b = load(bound);
+            let usable = _mm512_mask_cmp_ps_mask::<_CMP_ORD_Q>(packet.active() as u16, b, b);
+            let none = _mm512_set1_ps(f32::NEG_INFINITY);
+            _mm512_reduce_max_ps(_mm512_mask_blend_ps(usable, none, b))
+        }
+    }
+
     /// AVX2's version (eight boxes are one 256-bit register).
     #[inline(always)]
     fn frustum_boxes(packet: &Packet, boxes: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -182,6 +234,61 @@ impl PacketKernel for Avx512 {
     #[inline(always)]
     fn ray_passes(_rays: u32) -> u32 {
         1
+    }
+
+    /// `Packet::new` of sixteen rays, set up in registers: the rays' 96
+    /// floats are six loads, each component's sixteen lanes three
+    /// two-register permutes, its range two reductions (fewer rays take the
+    /// portable setup).
+    #[inline(always)]
+    fn packet_of(rays: &[Ray]) -> Option<Packet> {
+        let Some(rays) = rays.first_chunk::<PACKET>() else {
+            let n = rays.len().min(PACKET);
+            let all = if n == 0 { 0 } else { u32::MAX >> (32 - n) };
+            return Packet::new(all, |i| (rays[i].origin, rays[i].dir));
+        };
+        // SAFETY: as in `triangle_rays`; the six loads read the 384 bytes
+        // of `rays`, which are 96 floats (the assertion above).
+        unsafe {
+            let f = rays.as_ptr() as *const f32;
+            let r: [__m512; 6] = std::array::from_fn(|m| _mm512_loadu_ps(f.add(16 * m)));
+            // Component `k` of ray `j` is float `6j + k`: in `r[0..2]` below
+            // 32, `r[2..4]` below 64, else `r[4..6]` (the permutes read the
+            // index's low five bits, its place in the pair).
+            let six_j = _mm512_mullo_epi32(
+                _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                _mm512_set1_epi32(6),
+            );
+            let mut lanes = Rays16::default();
+            let mut ranges = LaneRanges {
+                lo: [0.0; 6],
+                hi: [0.0; 6],
+                usable: true,
+            };
+            for k in 0..6 {
+                let at = _mm512_add_epi32(six_j, _mm512_set1_epi32(k as i32));
+                let in_second = _mm512_cmpge_epi32_mask(at, _mm512_set1_epi32(32));
+                let in_third = _mm512_cmpge_epi32_mask(at, _mm512_set1_epi32(64));
+                let mut v = _mm512_permutex2var_ps(r[0], at, r[1]);
+                v = _mm512_mask_mov_ps(v, in_second, _mm512_permutex2var_ps(r[2], at, r[3]));
+                v = _mm512_mask_mov_ps(v, in_third, _mm512_permutex2var_ps(r[4], at, r[5]));
+                let (out, fine) = if k < 3 {
+                    // Origins finite (NaN fails the ordered compare).
+                    let finite = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(
+                        _mm512_abs_ps(v),
+                        _mm512_set1_ps(f32::INFINITY),
+                    );
+                    (&mut lanes.o[k], finite)
+                } else {
+                    (&mut lanes.d[k - 3], _mm512_cmp_ps_mask::<_CMP_ORD_Q>(v, v))
+                };
+                _mm512_storeu_ps(out.as_mut_ptr(), v);
+                ranges.usable &= fine == 0xFFFF;
+                ranges.lo[k] = _mm512_reduce_min_ps(v);
+                ranges.hi[k] = _mm512_reduce_max_ps(v);
+            }
+            Packet::from_lanes(0xFFFF, lanes, &ranges)
+        }
     }
 }
 
@@ -271,6 +378,101 @@ mod tests {
             }
         }
         assert!(hits > 2000, "{hits}");
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn take_nearer_512(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        Avx512::take_nearer(hits, hit, found, slot, t, best)
+    }
+
+    /// Offers of hits nearer, farther and at exactly the best distance, to
+    /// rays with and without a best: the masked stores leave every lane as
+    /// the portable loop does.
+    #[test]
+    fn take_nearer_agrees_with_the_portable_offers() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0x2F3B_4C5D_6E7F_8091);
+        let (mut taken, mut tied) = (0, 0);
+        for round in 0..20000 {
+            let mut hits = RayHits16::default();
+            let mut t = [0.0; RAYS];
+            let mut best = BestHits16::default();
+            for (r, t) in t.iter_mut().enumerate() {
+                *t = rng.f(0.5, 2.0);
+                best.alpha[r] = rng.f(0.0, 1.0);
+                best.beta[r] = rng.f(0.0, 1.0);
+                best.tri[r] = rng.f(0.0, 1000.0) as u32;
+                hits.t[r] = match rng.f(0.0, 3.0) as u32 {
+                    0 => *t,
+                    _ => rng.f(0.5, 2.0),
+                };
+                hits.alpha[r] = rng.f(0.0, 1.0);
+                hits.beta[r] = rng.f(0.0, 1.0);
+            }
+            let hit = subset(&mut rng, round);
+            let found = subset(&mut rng, round + 1);
+            let slot = round as u32;
+            let (mut t2, mut best2) = (t, best);
+            let want = Portable::take_nearer(&hits, hit, found, slot, &mut t, &mut best);
+            // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+            let got = unsafe { take_nearer_512(&hits, hit, found, slot, &mut t2, &mut best2) };
+            assert_eq!(got, want, "round {round}");
+            assert_eq!(t.map(f32::to_bits), t2.map(f32::to_bits), "round {round}");
+            assert_eq!(best.alpha.map(f32::to_bits), best2.alpha.map(f32::to_bits));
+            assert_eq!(best.beta.map(f32::to_bits), best2.beta.map(f32::to_bits));
+            assert_eq!(best.tri, best2.tri, "round {round}");
+            taken += best.tri.iter().filter(|&&s| s == slot).count();
+            tied += want.count_ones();
+        }
+        assert!(taken > 10_000 && tied > 10_000, "{taken} {tied}");
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn widest_512(p: &Packet, bound: &[f32; PACKET]) -> f32 {
+        Avx512::widest(p, bound)
+    }
+
+    /// The largest usable bound of the packet's rays, as the portable fold
+    /// finds it, over NaN, infinite and equal bounds and partial packets.
+    #[test]
+    fn widest_agrees_with_the_portable_fold() {
+        if !has_avx512() {
+            return;
+        }
+        let mut rng = Rng(0x6A09_E667_F3BC_C908);
+        let mut nans = 0;
+        for round in 0..20000 {
+            let rays = rays(&mut rng, round);
+            let Some(p) = Packet::new(subset(&mut rng, round), |i| rays[i]) else {
+                continue;
+            };
+            let mut bound = limits(&mut rng);
+            for b in bound.iter_mut() {
+                match rng.f(0.0, 10.0) as u32 {
+                    0 => *b = f32::NAN,
+                    1 => *b = 1.0,
+                    _ => {}
+                }
+            }
+            nans += bound.iter().filter(|b| b.is_nan()).count();
+            let want = <Portable as PacketKernel>::widest(&p, &bound);
+            // SAFETY: as above.
+            let got = unsafe { widest_512(&p, &bound) };
+            assert!(
+                got == want || got.is_nan() && want.is_nan(),
+                "round {round}"
+            );
+        }
+        assert!(nans > 1000, "{nans}");
     }
 
     #[test]
