@@ -46,6 +46,7 @@ pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
 /// `p` moved by `error` along `n` to the side of `dir`, each component then
 /// rounded one more ulp away from the surface so the rounding of the sum
 /// cannot pull it back (pbrt-v4 `OffsetRayOrigin`).
+#[inline]
 pub fn offset_origin(p: Vec3, n: Vec3, error: f32, dir: Vec3) -> Vec3 {
     // `-offset` when `dir` leaves on the other side: negation is a flip of
     // the sign bit, done without a branch (which side a secondary ray
