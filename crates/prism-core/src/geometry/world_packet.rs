@@ -212,8 +212,10 @@ impl World {
         // forwarding): the triangles' answers, or the shapes searched from
         // them, then the rays handed back, over those answers.
         if self.shapes.is_empty() {
+            // Rays handed back get their answer below, not twice.
+            let answered = leaves.found & !single;
             for (i, out) in out.iter_mut().enumerate().take(n) {
-                *out = (leaves.found >> i & 1 == 1).then(|| {
+                *out = (answered >> i & 1 == 1).then(|| {
                     let hit = TriHit {
                         t: bound[i],
                         alpha: leaves.best.alpha[i],
