@@ -8,8 +8,8 @@
 
 use super::packet::{frustum_avx, LaneRanges, Packet, PacketKernel, PACKET};
 use super::simd::{
-    has_avx2, Avx2, BestHits16, Boxes8, Corners8, Kernel, RayBoxes, RayHits16, RayLanesKernel,
-    Rays16, TriLanes, FAR_SCALE, LANES, RAYS,
+    has_avx2, Avx2, BestHits16, Boxes8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
+    TriLanes, Triangles8, FAR_SCALE, LANES, RAYS,
 };
 use crate::geometry::Ray;
 use glam::Vec3;
@@ -54,7 +54,7 @@ impl Kernel for Avx512 {
     }
 
     #[inline(always)]
-    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+    fn triangles(tris: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
         Avx2::triangles(tris, o, d, t_max, out)
     }
 }
@@ -107,14 +107,13 @@ unsafe fn dot(a: [__m512; 3], b: [__m512; 3]) -> __m512 {
 }
 
 impl RayLanesKernel for Avx512 {
-    /// The steps of `geometry::intersect_triangle`, the sixteen rays per
-    /// instruction (the edges are the scalar test's own subtractions, once
-    /// for all rays).
+    /// The steps of `geometry::intersect_triangle_edges`, the sixteen rays
+    /// per instruction.
     #[inline(always)]
     fn triangle_rays(
         rays: &Rays16,
         test: u32,
-        [v1, v2, v3]: [Vec3; 3],
+        [v1, e1, e2]: [Vec3; 3],
         limit: &[f32; RAYS],
         out: &mut RayHits16,
     ) -> u32 {
@@ -122,7 +121,7 @@ impl RayLanesKernel for Avx512 {
         // run-time detection; every load and store is of a whole
         // sixteen-float array.
         unsafe {
-            let (v1, e1, e2) = (splat(v1), splat(v2 - v1), splat(v3 - v1));
+            let (v1, e1, e2) = (splat(v1), splat(e1), splat(e2));
             let (o, d) = (load3(&rays.o), load3(&rays.d));
             let zero = _mm512_setzero_ps();
             let one = _mm512_set1_ps(1.0);
@@ -364,7 +363,8 @@ mod tests {
                 }
             }
             let limit = limits(&mut rng);
-            let tri = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
+            let [v1, v2, v3] = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
+            let tri = [v1, v2 - v1, v3 - v1];
             let test = subset(&mut rng, round);
             let (mut h1, mut h2) = (RayHits16::default(), RayHits16::default());
             let m1 = Portable::triangle_rays(&lanes, test, tri, &limit, &mut h1);

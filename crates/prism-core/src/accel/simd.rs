@@ -1,6 +1,6 @@
 //! The two inner loops of every query, eight lanes at a time: the slab test
 //! of a node's eight child boxes and the Möller–Trumbore test of a leaf's
-//! (up to) eight triangles. `Portable` is plain Rust; `Avx2` uses
+//! (up to) eight triangles, stored as a corner and two edges. `Portable` is plain Rust; `Avx2` uses
 //! `std::arch` and is chosen at run time. Both perform the same IEEE
 //! operations in the same order (no fused multiply-add), so they return
 //! bit-identical results, and the triangle test is bit-identical to the
@@ -8,7 +8,7 @@
 //! packets' leaf test: one triangle against sixteen rays in the lanes, with
 //! the same arithmetic per (ray, triangle).
 
-use crate::geometry::intersect_triangle;
+use crate::geometry::intersect_triangle_edges;
 use glam::Vec3;
 
 pub const LANES: usize = 8;
@@ -48,12 +48,23 @@ impl RayBoxes {
 /// culls a box the ray touches.
 pub const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Eight triangles by their corners, structure of arrays:
-/// `c[3 * corner + axis][lane]` (288 bytes, one leaf's worth).
+/// Eight triangles `[v1, e1, e2]` (first corner, `e1 = v2 - v1`, `e2 = v3
+/// - v1`: the test's own first subtractions, done once when the blocks are
+/// packed), structure of arrays: `rows[3 * k + axis][lane]` is `axis` of
+/// vector `k` (288 bytes, one leaf's worth).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
-pub struct Corners8 {
-    pub c: [[f32; LANES]; 9],
+pub struct Triangles8 {
+    pub rows: [[f32; LANES]; 9],
+}
+
+impl Triangles8 {
+    /// Lane `i`'s `[v1, e1, e2]`.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> [Vec3; 3] {
+        let r = &self.rows;
+        [0, 1, 2].map(|k| Vec3::new(r[3 * k][i], r[3 * k + 1][i], r[3 * k + 2][i]))
+    }
 }
 
 /// The lanes of a triangle test: distance and barycentric weights of the
@@ -78,7 +89,7 @@ pub trait Kernel {
 
     /// Bit `i` set when the ray `o + t·d` hits triangle `i` at
     /// `0 < t < t_max` (edges included); the hit's values are in `out`.
-    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32;
+    fn triangles(tris: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32;
 }
 
 /// `max` that ignores a NaN candidate (as `_mm256_max_ps(c, acc)` does).
@@ -129,12 +140,10 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+    fn triangles(tris: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
         let mut mask = 0;
         for i in 0..LANES {
-            let c =
-                |k: usize| Vec3::new(tris.c[3 * k][i], tris.c[3 * k + 1][i], tris.c[3 * k + 2][i]);
-            if let Some(hit) = intersect_triangle(o, d, c(0), c(1), c(2), t_max) {
+            if let Some(hit) = intersect_triangle_edges(o, d, tris.lane(i), t_max) {
                 out.t[i] = hit.t;
                 out.alpha[i] = hit.alpha;
                 out.beta[i] = hit.beta;
@@ -150,7 +159,7 @@ pub use avx2::Avx2;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Boxes8, Corners8, Kernel, RayBoxes, TriLanes, FAR_SCALE, LANES};
+    use super::{Boxes8, Kernel, RayBoxes, TriLanes, Triangles8, FAR_SCALE, LANES};
     use glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -292,19 +301,17 @@ mod avx2 {
         }
 
         #[inline(always)]
-        fn triangles(tris: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+        fn triangles(tris: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
             // SAFETY: as in `boxes`.
             unsafe {
-                let corner = |k: usize| {
+                let row = |k: usize| {
                     [
-                        load(&tris.c[3 * k]),
-                        load(&tris.c[3 * k + 1]),
-                        load(&tris.c[3 * k + 2]),
+                        load(&tris.rows[3 * k]),
+                        load(&tris.rows[3 * k + 1]),
+                        load(&tris.rows[3 * k + 2]),
                     ]
                 };
-                let v1 = corner(0);
-                let e1 = sub(corner(1), v1);
-                let e2 = sub(corner(2), v1);
+                let (v1, e1, e2) = (row(0), row(1), row(2));
                 let limit = _mm256_set1_ps(t_max);
                 let (mask, t, alpha, beta) = moller_trumbore(splat(o), splat(d), v1, e1, e2, limit);
                 if mask != 0 {
@@ -356,9 +363,10 @@ pub struct BestHits16 {
 /// `geometry::intersect_triangle` in the same order (no fused
 /// multiply-add), so every kernel, and the single-ray ones, agree bit for bit.
 pub trait RayLanesKernel: Kernel {
-    /// Bit `r` set when ray `r`, one of the bits of `test`, hits `v1 v2 v3`
-    /// at `0 < t < limit[r]` (edges included); the hit's values are in
-    /// `out` (for set bits only).
+    /// Bit `r` set when ray `r`, one of the bits of `test`, hits the
+    /// triangle `tri = [v1, e1, e2]` (as `Triangles8` stores it) at `0 < t <
+    /// limit[r]` (edges included); the hit's values are in `out` (for set
+    /// bits only).
     fn triangle_rays(
         rays: &Rays16,
         test: u32,
@@ -402,7 +410,7 @@ impl RayLanesKernel for Portable {
     fn triangle_rays(
         rays: &Rays16,
         test: u32,
-        [v1, v2, v3]: [Vec3; 3],
+        tri: [Vec3; 3],
         limit: &[f32; RAYS],
         out: &mut RayHits16,
     ) -> u32 {
@@ -410,7 +418,7 @@ impl RayLanesKernel for Portable {
         for r in (0..RAYS).filter(|r| test >> r & 1 == 1) {
             let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
             let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
-            if let Some(hit) = intersect_triangle(o, d, v1, v2, v3, limit[r]) {
+            if let Some(hit) = intersect_triangle_edges(o, d, tri, limit[r]) {
                 out.t[r] = hit.t;
                 out.alpha[r] = hit.alpha;
                 out.beta[r] = hit.beta;
@@ -428,23 +436,15 @@ mod ray_lanes {
     use glam::Vec3;
     use std::arch::x86_64::*;
 
-    /// The triangle's first corner and edges (`e1 = v2 - v1` and
-    /// `e2 = v3 - v1`, the scalar test's own subtractions, once for all rays).
-    #[inline(always)]
-    fn edges([v1, v2, v3]: [Vec3; 3]) -> [Vec3; 3] {
-        [v1, v2 - v1, v3 - v1]
-    }
-
     impl RayLanesKernel for Avx2 {
         #[inline(always)]
         fn triangle_rays(
             rays: &Rays16,
             test: u32,
-            tri: [Vec3; 3],
+            [v1, e1, e2]: [Vec3; 3],
             limit: &[f32; RAYS],
             out: &mut RayHits16,
         ) -> u32 {
-            let [v1, e1, e2] = edges(tri);
             let mut mask = 0;
             // Halves without a ray to test are skipped (a 4×4 tile's
             // top or bottom two rows).
@@ -511,6 +511,7 @@ pub fn has_avx2() -> bool {
 mod tests {
     use super::*;
     use crate::accel::test_rng::Rng;
+    use crate::geometry::intersect_triangle;
 
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx_boxes(b: &Boxes8, r: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -518,7 +519,7 @@ mod tests {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn avx_tris(c: &Corners8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
+    unsafe fn avx_tris(c: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
         Avx2::triangles(c, o, d, t_max, out)
     }
 
@@ -540,8 +541,8 @@ mod tests {
             let mut boxes = Boxes8 {
                 b: [[0.0; LANES]; 6],
             };
-            let mut corners = Corners8 {
-                c: [[0.0; LANES]; 9],
+            let mut tris = Triangles8 {
+                rows: [[0.0; LANES]; 9],
             };
             for lane in 0..LANES {
                 let (a, b) = (rng.tricky_vec(-2.0, 2.0), rng.tricky_vec(-2.0, 2.0));
@@ -549,8 +550,8 @@ mod tests {
                     boxes.b[2 * axis][lane] = a[axis].min(b[axis]);
                     boxes.b[2 * axis + 1][lane] = a[axis].max(b[axis]);
                 }
-                for k in 0..9 {
-                    corners.c[k][lane] = rng.tricky(-2.0, 2.0);
+                for row in &mut tris.rows {
+                    row[lane] = rng.tricky(-2.0, 2.0);
                 }
             }
             let r = RayBoxes::new(o, d);
@@ -564,9 +565,9 @@ mod tests {
                 assert_eq!(n1[i].to_bits(), n2[i].to_bits());
             }
             let (mut h1, mut h2) = (TriLanes::default(), TriLanes::default());
-            let m1 = Portable::triangles(&corners, o, d, t_max, &mut h1);
+            let m1 = Portable::triangles(&tris, o, d, t_max, &mut h1);
             // SAFETY: as above.
-            let m2 = unsafe { avx_tris(&corners, o, d, t_max, &mut h2) };
+            let m2 = unsafe { avx_tris(&tris, o, d, t_max, &mut h2) };
             assert_eq!(m1, m2);
             tri_hits += m1.count_ones();
             for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
@@ -616,7 +617,8 @@ mod tests {
                     rng.f(0.0, 5.0)
                 };
             }
-            let tri = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
+            let corners = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
+            let tri = [corners[0], corners[1] - corners[0], corners[2] - corners[0]];
             // Both halves, one half, scattered rays.
             let test = match round % 3 {
                 0 => 0xFFFF,
@@ -635,7 +637,7 @@ mod tests {
             for (r, &limit) in limit.iter().enumerate() {
                 let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
                 let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
-                let want = intersect_triangle(o, d, tri[0], tri[1], tri[2], limit)
+                let want = intersect_triangle(o, d, corners[0], corners[1], corners[2], limit)
                     .filter(|_| test >> r & 1 == 1);
                 assert_eq!(m1 >> r & 1 == 1, want.is_some(), "round {round} ray {r}");
                 if let Some(w) = want {

@@ -33,5 +33,7 @@ pub(crate) mod world_tests;
 pub use aabb::Aabb;
 pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
 pub use ray::Ray;
+#[cfg(test)]
 pub(crate) use triangle::intersect as intersect_triangle;
+pub(crate) use triangle::intersect_edges as intersect_triangle_edges;
 pub use world::{Hit, SurfaceHit, World};

@@ -8,7 +8,7 @@
 use super::error::gamma;
 use super::{Aabb, SurfaceHit};
 use crate::accel::pages::huge_page_vec;
-use crate::accel::simd::{Corners8, LANES};
+use crate::accel::simd::{Triangles8, LANES};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -48,11 +48,18 @@ impl TriHit {
 }
 
 /// Möller–Trumbore: the hit of the ray `o + t·d` with `v1 v2 v3` for
-/// `0 < t < t_max`. Edges and vertices count as inside.
-#[inline]
+/// `0 < t < t_max`. Edges and vertices count as inside. (The queries
+/// store the edges and call `intersect_edges`.)
+#[cfg(test)]
 pub fn intersect(o: Vec3, d: Vec3, v1: Vec3, v2: Vec3, v3: Vec3, t_max: f32) -> Option<TriHit> {
-    let e1 = v2 - v1;
-    let e2 = v3 - v1;
+    intersect_edges(o, d, [v1, v2 - v1, v3 - v1], t_max)
+}
+
+/// `intersect` of the triangle `[v1, e1, e2]`: corner `v1` and edges
+/// `e1 = v2 - v1`, `e2 = v3 - v1` (as `f32` subtractions), the form the
+/// packed blocks store.
+#[inline]
+pub fn intersect_edges(o: Vec3, d: Vec3, [v1, e1, e2]: [Vec3; 3], t_max: f32) -> Option<TriHit> {
     let pv = d.cross(e2);
     let det = e1.dot(pv);
     if det == 0.0 || !det.is_finite() {
@@ -94,14 +101,24 @@ impl TriangleSet {
 }
 
 /// The triangles as the queries use them: one block of eight per BVH leaf
-/// (`Corners8`, the corner coordinates lane by lane), so a leaf test reads
-/// 288 contiguous bytes. Triangle `8 * block + lane`; unused lanes hold NaN
-/// corners (never hit). Per-triangle arrays follow the same numbering.
+/// (`Triangles8`: first corner and two edges, lane by lane), so a leaf test
+/// reads 288 contiguous bytes. Triangle `8 * block + lane`; unused lanes
+/// hold NaN (never hit). Per-triangle arrays follow the same numbering.
 /// Vertex indices are kept only when there are vertex normals or uvs to
 /// interpolate.
+///
+/// The hit record needs the corners themselves, bit for bit: `v1 + e1` in
+/// `f32` gives back `v2` for nearly every triangle of a mesh (99.3-99.8 %
+/// of the peer meshes), and the few whose subtraction rounded keep their
+/// exact `v2`, `v3` aside.
 #[derive(Default)]
 pub struct PackedTriangles {
-    blocks: Vec<Corners8>,
+    blocks: Vec<Triangles8>,
+    /// Per block, the lanes whose corners `v1 + e1`, `v1 + e2` do not give
+    /// back: theirs are in `kept_corners`.
+    rounded: Vec<u8>,
+    /// `(triangle, [v2, v3])` of those lanes, by triangle.
+    kept_corners: Vec<(u32, [Vec3; 2])>,
     /// Triangles, not counting the unused lanes.
     count: usize,
     normals: Vec<Vec3>,
@@ -109,6 +126,12 @@ pub struct PackedTriangles {
     indices: Vec<[u32; 3]>,
     pub materials: Vec<u32>,
     pub objects: Vec<u32>,
+}
+
+/// Whether `v1 + (v - v1)` in `f32` is `v`, bit for bit.
+fn recovers(v1: Vec3, v: Vec3) -> bool {
+    let back = v1 + (v - v1);
+    (0..3).all(|a| back[a].to_bits() == v[a].to_bits())
 }
 
 impl PackedTriangles {
@@ -121,20 +144,41 @@ impl PackedTriangles {
         };
         let mut blocks = huge_page_vec(leaves.len());
         blocks.par_extend((0..leaves.len()).into_par_iter().map(|k| {
-            let mut b = Corners8 {
-                c: [[f32::NAN; LANES]; 9],
+            let mut b = Triangles8 {
+                rows: [[f32::NAN; LANES]; 9],
             };
             for lane in 0..LANES {
                 if let Some(tri) = slot(k, lane) {
-                    for (corner, v) in set.vertices(tri).iter().enumerate() {
+                    let [v1, v2, v3] = set.vertices(tri);
+                    for (k, v) in [v1, v2 - v1, v3 - v1].iter().enumerate() {
                         for axis in 0..3 {
-                            b.c[3 * corner + axis][lane] = v[axis];
+                            b.rows[3 * k + axis][lane] = v[axis];
                         }
                     }
                 }
             }
             b
         }));
+        let rounded: Vec<u8> = (0..leaves.len())
+            .into_par_iter()
+            .map(|k| {
+                (0..LANES)
+                    .filter_map(|lane| slot(k, lane).map(|tri| (lane, set.vertices(tri))))
+                    .filter(|(_, [v1, v2, v3])| !recovers(*v1, *v2) || !recovers(*v1, *v3))
+                    .fold(0, |mask, (lane, _)| mask | 1 << lane)
+            })
+            .collect();
+        let kept_corners = (rounded.iter().enumerate())
+            .flat_map(|(k, &mask)| {
+                (0..LANES)
+                    .filter(move |lane| mask >> lane & 1 == 1)
+                    .map(move |lane| (k, lane))
+            })
+            .filter_map(|(k, lane)| {
+                let [_, v2, v3] = set.vertices(slot(k, lane)?);
+                Some(((k * LANES + lane) as u32, [v2, v3]))
+            })
+            .collect();
         let per_slot = |pick: &(dyn Fn(usize) -> u32 + Sync), unused: u32| -> Vec<u32> {
             (0..leaves.len() * LANES)
                 .into_par_iter()
@@ -151,6 +195,8 @@ impl PackedTriangles {
         };
         PackedTriangles {
             blocks,
+            rounded,
+            kept_corners,
             count: order.len(),
             indices,
             materials: per_slot(&|t| set.materials[t], 0),
@@ -171,16 +217,44 @@ impl PackedTriangles {
         self.blocks.len() * LANES
     }
 
+    /// Triangle `tri` as the tests take it: `[v1, e1, e2]`.
+    #[inline(always)]
+    pub fn edges(&self, tri: usize) -> [Vec3; 3] {
+        self.blocks[tri / LANES].lane(tri % LANES)
+    }
+
+    /// The corners of `tri`, exactly as they were given.
+    #[cfg(test)]
     pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
-        let b = &self.blocks[tri / LANES];
-        let lane = tri % LANES;
-        let c = |k: usize| Vec3::new(b.c[3 * k][lane], b.c[3 * k + 1][lane], b.c[3 * k + 2][lane]);
-        [c(0), c(1), c(2)]
+        self.corners(tri, self.edges(tri))
+    }
+
+    /// `vertices(tri)` from `edges(tri)`.
+    #[inline(always)]
+    fn corners(&self, tri: usize, [v1, e1, e2]: [Vec3; 3]) -> [Vec3; 3] {
+        if self.rounded[tri / LANES] >> (tri % LANES) & 1 == 0 {
+            [v1, v1 + e1, v1 + e2]
+        } else {
+            self.kept_vertices(tri, v1)
+        }
+    }
+
+    #[cold]
+    fn kept_vertices(&self, tri: usize, v1: Vec3) -> [Vec3; 3] {
+        let at = (self.kept_corners).binary_search_by_key(&(tri as u32), |&(t, _)| t);
+        let [v2, v3] = at.map_or([Vec3::NAN; 2], |i| self.kept_corners[i].1);
+        [v1, v2, v3]
+    }
+
+    /// Triangles whose corners are kept aside (see `PackedTriangles`).
+    #[cfg(test)]
+    pub fn kept_corner_count(&self) -> usize {
+        self.kept_corners.len()
     }
 
     /// Block `k`: triangles `8k..8k + 8`.
     #[inline(always)]
-    pub fn block(&self, k: usize) -> &Corners8 {
+    pub fn block(&self, k: usize) -> &Triangles8 {
         &self.blocks[k]
     }
 
@@ -202,12 +276,13 @@ impl PackedTriangles {
 
     #[cfg(test)]
     pub fn intersect(&self, tri: usize, o: Vec3, d: Vec3, t_max: f32) -> Option<TriHit> {
-        let [v1, v2, v3] = self.vertices(tri);
-        intersect(o, d, v1, v2, v3, t_max)
+        intersect_edges(o, d, self.edges(tri), t_max)
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.blocks.capacity() * std::mem::size_of::<Corners8>()
+        self.blocks.capacity() * std::mem::size_of::<Triangles8>()
+            + self.rounded.capacity()
+            + self.kept_corners.capacity() * std::mem::size_of::<(u32, [Vec3; 2])>()
             + self.normals.capacity() * 12
             + self.uvs.capacity() * 8
             + self.indices.capacity() * 12
@@ -220,12 +295,14 @@ impl PackedTriangles {
     /// on the triangle's coordinates only, not on how far the ray came.
     #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let [v1, v2, v3] = self.vertices(tri);
+        let edges @ [_, e1, e2] = self.edges(tri);
+        let [v1, v2, v3] = self.corners(tri, edges);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
         let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
         let err = gamma(7) * abs_sum;
-        let ng = (v2 - v1).cross(v3 - v1).normalize_or(Vec3::Z);
+        // `e1`, `e2` are `v2 - v1`, `v3 - v1` as computed in f32.
+        let ng = e1.cross(e2).normalize_or(Vec3::Z);
         let idx = self.indices.get(tri).copied().unwrap_or_default();
         let ns = if self.normals.is_empty() {
             ng
@@ -297,6 +374,62 @@ mod tests {
         assert!(far.is_none());
         let parallel = intersect(Vec3::new(0.2, 0.2, 0.0), Vec3::X, V1, V2, V3, 10.0);
         assert!(parallel.is_none());
+    }
+
+    /// Blocks store `v1, v2 - v1, v3 - v1`; every corner comes back bit
+    /// for bit, also where `v1 + (v2 - v1)` rounds away from `v2` or turns a
+    /// `-0.0` into `0.0`, and the hit record is the one of the corners.
+    #[test]
+    fn packed_blocks_give_back_every_corner_bit_for_bit() {
+        let a = f32::from_bits(0x3f13_aced);
+        let b = f32::from_bits(0xbf7c_e4ca);
+        assert_ne!((a + (b - a)).to_bits(), b.to_bits());
+        let positions = vec![
+            Vec3::new(a, 0.0, 0.0),
+            Vec3::new(b, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, -0.0, 0.0),
+            Vec3::new(0.25, 0.5, 0.75),
+        ];
+        let indices = vec![[0, 1, 2], [2, 3, 4], [3, 2, 4], [4, 0, 2], [0, 2, 4]];
+        let n = indices.len();
+        let set = TriangleSet {
+            positions,
+            indices,
+            materials: vec![0; n],
+            objects: vec![0; n],
+            ..Default::default()
+        };
+        let corners: Vec<[Vec3; 3]> = (0..n).map(|t| set.vertices(t)).collect();
+        // Blocks of three and two, in a shuffled order.
+        let order = [3, 0, 4, 1, 2];
+        let packed = PackedTriangles::new(set, &order, &[(0, 3), (3, 2)]);
+        // [0, 1, 2] rounds; [2, 3, 4] loses the sign of -0.0 (in [3, 2, 4]
+        // it is `v1` itself, kept as it is).
+        assert_eq!(packed.kept_corner_count(), 2);
+        let bits = |v: [Vec3; 3]| v.map(|c| c.to_array().map(f32::to_bits));
+        for (k, lanes) in [(0, 0..3), (1, 0..2)] {
+            for lane in lanes {
+                let slot = k * LANES + lane;
+                let tri = order[k * 3 + lane] as usize;
+                assert_eq!(bits(packed.vertices(slot)), bits(corners[tri]));
+                let [v1, v2, v3] = corners[tri];
+                let centre = (v1 + v2 + v3) / 3.0;
+                let n = (v2 - v1).cross(v3 - v1);
+                let (o, d) = (centre + n, -n);
+                let hit = intersect(o, d, v1, v2, v3, f32::INFINITY).expect("hit");
+                let edges = packed.edges(slot);
+                assert_eq!(intersect_edges(o, d, edges, f32::INFINITY), Some(hit));
+                let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
+                let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
+                let got = packed.surface(slot, hit);
+                assert_eq!(
+                    got.p.to_array().map(f32::to_bits),
+                    p.to_array().map(f32::to_bits)
+                );
+                assert_eq!(got.ng, n.normalize());
+            }
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
 use super::solid::{Axis, Crossing, SolidKind, WorldSurface};
-use super::triangle::{intersect as intersect_triangle, PackedTriangles, TriHit};
+use super::triangle::{intersect_edges as intersect_triangle_edges, PackedTriangles, TriHit};
 use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
@@ -753,8 +753,7 @@ impl World {
                 Some(&m) if self.kt(m) == Color::ZERO => {}
                 _ => return false,
             }
-            let [v1, v2, v3] = self.tris.vertices(tri);
-            return intersect_triangle(q.o, q.d, v1, v2, v3, q.t_max).is_some();
+            return intersect_triangle_edges(q.o, q.d, self.tris.edges(tri), q.t_max).is_some();
         }
         match self.shapes.get(occluder as usize).map(|s| &s.body) {
             Some(Body::Solid(solid)) if self.kt(solid.material) == Color::ZERO => {

@@ -486,10 +486,7 @@ impl<'a> OnTrianglePacket<'a> {
         let limit = self.limits(bound);
         let mut hits = RayHits16::default();
         for i in 0..(count as usize).min(LANES) {
-            let corner =
-                |k: usize| Vec3::new(tris.c[3 * k][i], tris.c[3 * k + 1][i], tris.c[3 * k + 2][i]);
-            let tri = [corner(0), corner(1), corner(2)];
-            let hit = K::triangle_rays(self.rays, rays, tri, &limit, &mut hits);
+            let hit = K::triangle_rays(self.rays, rays, tris.lane(i), &limit, &mut hits);
             if hit == 0 {
                 continue;
             }
