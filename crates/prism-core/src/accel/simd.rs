@@ -62,8 +62,14 @@ impl Triangles8 {
     /// Lane `i`'s `[v1, e1, e2]`.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> [Vec3; 3] {
+        // Written out: `[0, 1, 2].map(…)` was left out of line in the
+        // packets' hit records (0.77× there).
         let r = &self.rows;
-        [0, 1, 2].map(|k| Vec3::new(r[3 * k][i], r[3 * k + 1][i], r[3 * k + 2][i]))
+        [
+            Vec3::new(r[0][i], r[1][i], r[2][i]),
+            Vec3::new(r[3][i], r[4][i], r[5][i]),
+            Vec3::new(r[6][i], r[7][i], r[8][i]),
+        ]
     }
 }
 

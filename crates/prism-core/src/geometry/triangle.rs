@@ -226,24 +226,22 @@ impl PackedTriangles {
     /// The corners of `tri`, exactly as they were given.
     #[cfg(test)]
     pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
-        self.corners(tri, self.edges(tri))
+        let [v1, e1, e2] = self.edges(tri);
+        let (v2, v3) = self.far_corners(tri, v1, e1, e2);
+        [v1, v2, v3]
     }
 
-    /// `vertices(tri)` from `edges(tri)`.
+    /// `v2`, `v3` of `tri` from its `[v1, e1, e2]`. (Inlined whole, search
+    /// included: a call here made the hit records merge the two ways'
+    /// corners through the stack, a store-forwarding stall.)
     #[inline(always)]
-    fn corners(&self, tri: usize, [v1, e1, e2]: [Vec3; 3]) -> [Vec3; 3] {
+    fn far_corners(&self, tri: usize, v1: Vec3, e1: Vec3, e2: Vec3) -> (Vec3, Vec3) {
         if self.rounded[tri / LANES] >> (tri % LANES) & 1 == 0 {
-            [v1, v1 + e1, v1 + e2]
-        } else {
-            self.kept_vertices(tri, v1)
+            return (v1 + e1, v1 + e2);
         }
-    }
-
-    #[cold]
-    fn kept_vertices(&self, tri: usize, v1: Vec3) -> [Vec3; 3] {
         let at = (self.kept_corners).binary_search_by_key(&(tri as u32), |&(t, _)| t);
         let [v2, v3] = at.map_or([Vec3::NAN; 2], |i| self.kept_corners[i].1);
-        [v1, v2, v3]
+        (v2, v3)
     }
 
     /// Triangles whose corners are kept aside (see `PackedTriangles`).
@@ -295,8 +293,8 @@ impl PackedTriangles {
     /// on the triangle's coordinates only, not on how far the ray came.
     #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let edges @ [_, e1, e2] = self.edges(tri);
-        let [v1, v2, v3] = self.corners(tri, edges);
+        let [v1, e1, e2] = self.edges(tri);
+        let (v2, v3) = self.far_corners(tri, v1, e1, e2);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
         let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
