@@ -1,12 +1,12 @@
 //! The two inner loops of every query, eight lanes at a time: the slab test
 //! of a node's eight child boxes and the Möller–Trumbore test of a leaf's
-//! (up to) eight triangles, stored as a corner and two edges. `Portable` is plain Rust; `Avx2` uses
-//! `std::arch` and is chosen at run time. Both perform the same IEEE
-//! operations in the same order (no fused multiply-add), so they return
-//! bit-identical results, and the triangle test is bit-identical to the
-//! scalar `geometry::triangle::intersect`. `RayLanesKernel` adds the
-//! packets' leaf test: one triangle against sixteen rays in the lanes, with
-//! the same arithmetic per (ray, triangle).
+//! (up to) eight triangles, stored as a corner and two edges. `Portable` is
+//! plain Rust; `Avx2` uses `std::arch` and is chosen at run time. Both
+//! perform the same IEEE operations in the same order (no fused
+//! multiply-add), so they return bit-identical results, and the triangle
+//! test is bit-identical to the scalar `geometry::triangle::intersect_edges`.
+//! `RayLanesKernel` adds the packets' leaf test: one triangle against
+//! sixteen rays in the lanes, with the same arithmetic per (ray, triangle).
 
 use crate::geometry::intersect_triangle_edges;
 use glam::Vec3;
@@ -215,7 +215,7 @@ mod avx2 {
         ]
     }
 
-    /// The steps of `geometry::intersect_triangle`, eight (ray, triangle)
+    /// The steps of `geometry::intersect_triangle_edges`, eight (ray, triangle)
     /// pairs per instruction: rays `o + t·d` against triangles of corner
     /// `v1` and edges `e1`, `e2`. Returns the lanes hit at `0 < t < limit`
     /// (a bit mask) and every lane's `t`, `alpha`, `beta`.
@@ -366,7 +366,7 @@ pub struct BestHits16 {
 
 /// The packet's leaf test: one triangle against sixteen rays in the
 /// lanes. Per (ray, triangle) it performs the IEEE operations of
-/// `geometry::intersect_triangle` in the same order (no fused
+/// `geometry::intersect_triangle_edges` in the same order (no fused
 /// multiply-add), so every kernel, and the single-ray ones, agree bit for bit.
 pub trait RayLanesKernel: Kernel {
     /// Bit `r` set when ray `r`, one of the bits of `test`, hits the

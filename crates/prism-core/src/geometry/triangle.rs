@@ -150,9 +150,9 @@ impl PackedTriangles {
             for lane in 0..LANES {
                 if let Some(tri) = slot(k, lane) {
                     let [v1, v2, v3] = set.vertices(tri);
-                    for (k, v) in [v1, v2 - v1, v3 - v1].iter().enumerate() {
+                    for (row, v) in [v1, v2 - v1, v3 - v1].iter().enumerate() {
                         for axis in 0..3 {
-                            b.rows[3 * k + axis][lane] = v[axis];
+                            b.rows[3 * row + axis][lane] = v[axis];
                         }
                     }
                 }
