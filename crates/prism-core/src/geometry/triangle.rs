@@ -430,6 +430,28 @@ mod tests {
         }
     }
 
+    /// An edge that overflows f32 (corners near ±f32::MAX) cannot give its
+    /// corner back; it is kept aside like a rounded one.
+    #[test]
+    fn overflowing_edges_keep_their_corners() {
+        let corners = [
+            Vec3::new(-3e38, 0.0, 0.0),
+            Vec3::new(3e38, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ];
+        let set = TriangleSet {
+            positions: corners.to_vec(),
+            indices: vec![[0, 1, 2]],
+            materials: vec![0],
+            objects: vec![0],
+            ..Default::default()
+        };
+        let packed = PackedTriangles::new(set, &[0], &[(0, 1)]);
+        assert_eq!(packed.edges(0)[1].x, f32::INFINITY);
+        assert_eq!(packed.kept_corner_count(), 1);
+        assert_eq!(packed.vertices(0), corners);
+    }
+
     #[test]
     fn surface_interpolates_normals_uvs_and_replaces_zero_normals() {
         let set = TriangleSet {
