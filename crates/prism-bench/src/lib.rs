@@ -232,6 +232,9 @@ pub fn run_sets<R: Sync, W: Send + Sync>(
                     let (t0, c0) = (Instant::now(), thread_cpu_s());
                     result = rays
                         .par_chunks(4096)
+                        // Each chunk stealable (as Embree's benchmark's
+                        // dynamic schedule): see `render::render`.
+                        .with_max_len(1)
                         .map(|chunk| (set.cast)(&world, chunk))
                         .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
                     times.push(t0.elapsed().as_secs_f64());

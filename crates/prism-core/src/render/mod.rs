@@ -101,6 +101,12 @@ pub fn render(
     let stats = pool.install(|| {
         tiles
             .par_iter()
+            // Every tile a job of its own that an idle thread can steal:
+            // rayon's default stops splitting after a few halvings and
+            // renders the rest of a range in one go, so a thread that is
+            // slowed (costly glass tiles, or a vCPU the host takes away)
+            // left the other idle for up to a third of a render.
+            .with_max_len(1)
             .map(|&tile| {
                 let out = job.render(tile);
                 store(&image, tile, &out.pixels);

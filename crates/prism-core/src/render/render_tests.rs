@@ -474,6 +474,53 @@ fn progress_reaches_the_pixel_count() {
     assert_eq!(last.into_inner(), 800);
 }
 
+/// A thread that stalls (a costly tile, a vCPU the host takes away) must
+/// not keep tiles from the others: every tile is a job of its own that an
+/// idle thread can steal. Here the first thread to finish a tile waits, in
+/// the progress callback, until the others have rendered every other tile.
+/// With rayon's default splitting the rest of its range would stay with it
+/// and the wait would run out.
+#[test]
+fn a_stalled_thread_keeps_no_tiles_from_the_others() {
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use std::time::{Duration, Instant};
+    let s = default_scene::default_scene();
+    let world = World::build(&s, 0.0).unwrap();
+    let o = RenderOptions {
+        depth: 0,
+        threads: Some(2),
+        ..options(256, 256)
+    };
+    let tile = (TILE * TILE) as u64;
+    let (done, stalled, others_finished) = (
+        AtomicU64::new(0),
+        AtomicBool::new(false),
+        AtomicBool::new(false),
+    );
+    render(&s, &world, &o, &|now, total| {
+        done.fetch_max(now, Ordering::SeqCst);
+        if stalled.swap(true, Ordering::SeqCst) {
+            return;
+        }
+        // Only the first call waits; the limit keeps a failure from hanging.
+        let start = Instant::now();
+        while done.load(Ordering::SeqCst) < total - tile
+            && start.elapsed() < Duration::from_secs(20)
+        {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        others_finished.store(
+            done.load(Ordering::SeqCst) >= total - tile,
+            Ordering::SeqCst,
+        );
+    })
+    .unwrap();
+    assert!(
+        others_finished.into_inner(),
+        "the other thread ran out of tiles it could take"
+    );
+}
+
 #[test]
 fn scene_without_camera_gets_the_automatic_one() {
     // A sphere of radius 1 at (0, 0, -3): the automatic camera frames it
