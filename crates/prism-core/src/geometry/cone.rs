@@ -51,7 +51,7 @@ impl Frustum {
         (DVec3::new(-r, -r, 0.0), DVec3::new(r, r, 1.0))
     }
 
-    fn radius_at(&self, z: f64) -> f64 {
+    pub(super) fn radius_at(&self, z: f64) -> f64 {
         self.r0 + (self.r1 - self.r0) * z
     }
 

@@ -215,6 +215,11 @@ pub struct Ball {
     pub radius: f64,
 }
 
+/// Most pieces `Solid::pieces` cuts a frustum into.
+pub const MAX_PIECES: usize = 8;
+/// What one more BVH reference costs, relative to the boxes' area.
+const PIECE_COST: f64 = 0.25;
+
 /// A unit axis and a radius about it; an infinite radius for none.
 #[derive(Clone, Copy, Debug)]
 pub struct Axis {
@@ -403,19 +408,8 @@ impl Solid {
         if matches!(self.kind, SolidKind::Torus(_)) {
             return Hull::EVERYWHERE;
         }
-        let (lo, hi) = self.local_bounds();
-        let center = self.to_world.transform_point3((lo + hi) * 0.5);
-        let radius = (0..8)
-            .map(|i| {
-                let corner = DVec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
-                (self.to_world.transform_point3(corner) - center).length()
-            })
-            .fold(0.0, f64::max);
-        let mut hull = Hull::ball(center, radius);
+        let ball = self.ball_about(self.local_bounds());
+        let mut hull = Hull::ball(ball.center, ball.radius);
         if let SolidKind::Cone(f) = &self.kind {
             if let Some((axis, scale)) = round_about_z(DMat3::from_mat4(self.to_world)) {
                 hull.axis = Axis {
@@ -485,14 +479,93 @@ impl Solid {
         let (lo, hi) = self.world_bounds();
         let (tight_lo, tight_hi) = match &self.kind {
             SolidKind::Sphere => self.ellipse_extent(DVec3::ZERO, 1.0, true),
-            SolidKind::Cone(f) => {
-                let (lo0, hi0) = self.ellipse_extent(DVec3::ZERO, f.r0, false);
-                let (lo1, hi1) = self.ellipse_extent(DVec3::Z, f.r1, false);
-                (lo0.min(lo1), hi0.max(hi1))
-            }
+            SolidKind::Cone(f) => return self.slice_bounds(f, 0.0, 1.0),
             SolidKind::Box | SolidKind::Torus(_) => (lo, hi),
         };
         self.rounded_out((tight_lo.max(lo), tight_hi.min(hi)))
+    }
+
+    /// The parts the BVH holds this solid as, each a box and a ball that
+    /// together hold every point of the solid inside the box. A frustum
+    /// whose axis is slanted to the world's axes has a box far larger than
+    /// itself (a thin rod at 45° fills a fraction of it); cut across its
+    /// axis into `n` equal slices, each slice's box hugs the rod more
+    /// closely. `n` (up to `MAX_PIECES`) grows while the slices' summed box
+    /// area, the chance a ray meets one, falls by more than the
+    /// `PIECE_COST` each extra BVH reference costs. Every other solid is one
+    /// part: its `tight_bounds` and its hull's ball.
+    pub fn pieces(&self) -> Vec<(Aabb, Ball)> {
+        let whole = vec![(self.tight_bounds(), self.hull.ball)];
+        let SolidKind::Cone(f) = &self.kind else {
+            return whole;
+        };
+        if !self.hull.ball.radius.is_finite() {
+            return whole;
+        }
+        let slices =
+            |n: usize| (0..n).map(move |k| (k as f64 / n as f64, (k + 1) as f64 / n as f64));
+        let cost = |n: usize| {
+            let area: f64 = slices(n)
+                .map(|(z0, z1)| {
+                    let (lo, hi) = self.slice_extent(f, z0, z1);
+                    let e = hi - lo;
+                    e.x * e.y + e.y * e.z + e.z * e.x
+                })
+                .sum();
+            area * (1.0 + PIECE_COST * (n - 1) as f64)
+        };
+        let (mut n, mut least) = (1, cost(1));
+        while n < MAX_PIECES {
+            let next = cost(n + 1);
+            if next >= least {
+                break;
+            }
+            (n, least) = (n + 1, next);
+        }
+        if n == 1 {
+            return whole;
+        }
+        let (lo, hi) = self.local_bounds();
+        slices(n)
+            .map(|(z0, z1)| {
+                let slab = (DVec3::new(lo.x, lo.y, z0), DVec3::new(hi.x, hi.y, z1));
+                (self.slice_bounds(f, z0, z1), self.ball_about(slab))
+            })
+            .collect()
+    }
+
+    /// The world box of the frustum's slice between canonical heights `z0`
+    /// and `z1`, rounded out like `tight_bounds`.
+    fn slice_bounds(&self, f: &cone::Frustum, z0: f64, z1: f64) -> Aabb {
+        let (lo, hi) = self.world_bounds();
+        let (slice_lo, slice_hi) = self.slice_extent(f, z0, z1);
+        self.rounded_out((slice_lo.max(lo), slice_hi.min(hi)))
+    }
+
+    /// The box of the slice's two end discs, which holds the slice (the
+    /// convex hull of those discs).
+    fn slice_extent(&self, f: &cone::Frustum, z0: f64, z1: f64) -> (DVec3, DVec3) {
+        let disc = |z: f64| self.ellipse_extent(DVec3::new(0.0, 0.0, z), f.radius_at(z), false);
+        let ((lo0, hi0), (lo1, hi1)) = (disc(z0), disc(z1));
+        (lo0.min(lo1), hi0.max(hi1))
+    }
+
+    /// The world ball about the canonical box `lo..hi`: its centre's image,
+    /// through the farthest image of a corner (a parallelepiped's farthest
+    /// point from its centre is a corner).
+    fn ball_about(&self, (lo, hi): (DVec3, DVec3)) -> Ball {
+        let center = self.to_world.transform_point3((lo + hi) * 0.5);
+        let radius = (0..8)
+            .map(|i| {
+                let corner = DVec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                (self.to_world.transform_point3(corner) - center).length()
+            })
+            .fold(0.0, f64::max);
+        Ball { center, radius }
     }
 
     /// The world box of the canonical circle (or, `with_z`, sphere) of
@@ -1011,6 +1084,93 @@ mod tests {
             corners.min.z < -0.1 - 1e-3 || (corners.min.x as f64) < -r - 1e-3,
             "{corners:?}"
         );
+    }
+
+    /// A thin rod of random length and direction, sometimes along an axis.
+    fn random_rod(rng: &mut Rng) -> Solid {
+        let dir = match (rng.next() * 4.0) as usize {
+            0 => DVec3::Y,
+            _ => rng.unit(),
+        };
+        let base = rng.vec(-3.0, 3.0);
+        let rod = Shape::Cone {
+            base,
+            base_radius: rng.range(0.02, 0.2),
+            apex: base + dir * rng.range(1.0, 6.0),
+            apex_radius: rng.range(0.02, 0.2),
+            capped: rng.next() < 0.5,
+        };
+        Solid::from_shape(&rod, DMat4::IDENTITY, 0).expect("non-degenerate")
+    }
+
+    #[test]
+    fn every_crossing_lies_in_the_box_and_ball_of_one_of_its_pieces() {
+        let mut rng = Rng::new(91);
+        let (mut crossings, mut cut) = (0, 0);
+        for i in 0..4000 {
+            let solid = if i % 2 == 0 {
+                random_rod(&mut rng)
+            } else {
+                random_solid(&mut rng, i % 5)
+            };
+            let pieces = solid.pieces();
+            assert!((1..=MAX_PIECES).contains(&pieces.len()));
+            cut += (pieces.len() > 1) as usize;
+            let (o, d) = line_through_bounds(&mut rng, &solid);
+            for c in solid.crossings(o, d).as_slice() {
+                let p = o + c.t * d;
+                let held = pieces.iter().any(|(b, ball)| {
+                    let q = p.as_vec3();
+                    let in_box = q.cmpge(b.min).all() && q.cmple(b.max).all();
+                    in_box && (p - ball.center).length() <= ball.radius * (1.0 + 1e-9)
+                });
+                assert!(held, "solid {i}: {p} in none of {pieces:?}");
+                crossings += 1;
+            }
+        }
+        assert!(
+            crossings > 2000 && cut > 500,
+            "{crossings} crossings, {cut} cut"
+        );
+    }
+
+    #[test]
+    fn only_slanted_frustums_are_cut_and_their_pieces_have_less_box_area() {
+        let area = |b: &Aabb| {
+            let e = (b.max - b.min).as_dvec3();
+            e.x * e.y + e.y * e.z + e.z * e.x
+        };
+        let rod = |dir: DVec3| {
+            let shape = Shape::Cone {
+                base: DVec3::ZERO,
+                base_radius: 0.05,
+                apex: dir * 4.0,
+                apex_radius: 0.05,
+                capped: true,
+            };
+            Solid::from_shape(&shape, DMat4::IDENTITY, 0).expect("non-degenerate")
+        };
+        // Along an axis the box is the rod's own: nothing to gain.
+        assert_eq!(rod(DVec3::Y).pieces().len(), 1);
+        // Slanted on all three axes, a 4-long rod of radius 0.05 fills a
+        // tiny part of its box.
+        let slanted = rod(DVec3::ONE.normalize());
+        let pieces = slanted.pieces();
+        assert!(pieces.len() >= 4, "{} pieces", pieces.len());
+        let summed: f64 = pieces.iter().map(|(b, _)| area(b)).sum();
+        assert!(summed < 0.4 * area(&slanted.tight_bounds()), "{summed}");
+        // Each piece's ball is about its own slice, far smaller than the
+        // rod's.
+        for (_, ball) in &pieces {
+            assert!(ball.radius < 0.3 * slanted.hull().ball.radius, "{ball:?}");
+        }
+        // Spheres, boxes and tori are always whole.
+        let ball = Shape::Sphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        };
+        let sphere = Solid::from_shape(&ball, DMat4::IDENTITY, 0).expect("non-degenerate");
+        assert_eq!(sphere.pieces().len(), 1);
     }
 
     #[test]

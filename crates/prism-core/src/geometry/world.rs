@@ -5,13 +5,13 @@ use super::ball_lanes::{BallLanes, BallLine, BALL_LANES};
 use super::csg::{first_after_zero, Event};
 use super::error::{next_up, offset_origin};
 use super::flatten::{flatten, Analytic, Body};
-use super::solid::{Axis, Crossing, SolidKind, WorldSurface};
+use super::solid::{Axis, Ball, Crossing, SolidKind, WorldSurface, MAX_PIECES};
 use super::triangle::{intersect_edges as intersect_triangle_edges, PackedTriangles, TriHit};
 use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
-use crate::scene::{Color, Scene};
+use crate::scene::{Color, Material, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -166,6 +166,33 @@ impl Query {
     }
 }
 
+/// The shape BVH's references: the shape each stands for, its box and its
+/// ball. An opaque solid may be cut into pieces (`Solid::pieces`), each a
+/// reference of its own: a query meeting two pieces tests the shape twice,
+/// which finds the same first crossing, and any crossing of an opaque shape
+/// ends a shadow query, so none is counted twice. Shapes that let light
+/// through stay whole, so transmittance counts each of their crossings once;
+/// so do all shapes when the pieces might not fit the BVH's index range.
+fn shape_references(shapes: &[Analytic], materials: &[Material]) -> Vec<(u32, Aabb, Ball)> {
+    let may_cut = shapes.len().saturating_mul(MAX_PIECES) <= MAX_PRIMITIVES;
+    let opaque = |m: u32| {
+        materials
+            .get(m as usize)
+            .is_none_or(|m| m.transmission == Color::ZERO)
+    };
+    shapes
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, s)| {
+            let parts = match &s.body {
+                Body::Solid(solid) if may_cut && opaque(solid.material) => solid.pieces(),
+                body => vec![(body.tight_bounds(), body.hull().ball)],
+            };
+            parts.into_iter().map(move |(b, ball)| (i as u32, b, ball))
+        })
+        .collect()
+}
+
 /// Triangles are tested eight at a time (one SIMD test per leaf).
 const TRIANGLE_LEAVES: LeafCost = LeafCost {
     block: 8,
@@ -268,19 +295,17 @@ impl World {
             .reduce(|| Aabb::EMPTY, Aabb::union);
         // The BVH gets the tighter boxes; the world's bounds (which decide
         // where `prepare` moves far rays) stay as they were.
-        let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.tight_bounds()).collect();
+        let refs = shape_references(&flat.shapes, &scene.materials);
+        let shape_bounds: Vec<Aabb> = refs.iter().map(|r| r.1).collect();
         let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
         let leaves = tri_bvh.renumber_leaves();
         drop(tri_bounds);
-        let (shape_bvh, shape_order) = Bvh::build(&shape_bounds, shape_leaves(&flat.shapes));
+        let (shape_bvh, ref_order) = Bvh::build(&shape_bounds, shape_leaves(&flat.shapes));
+        let shape_order: Vec<u32> = ref_order.iter().map(|&r| refs[r as usize].0).collect();
         let mut world = World {
             tris: PackedTriangles::new(flat.tris, &tri_order, &leaves),
             tri_bvh,
-            shape_balls: BallLanes::new(
-                shape_order
-                    .iter()
-                    .map(|&i| flat.shapes[i as usize].body.hull().ball),
-            ),
+            shape_balls: BallLanes::new(ref_order.iter().map(|&r| refs[r as usize].2)),
             shape_axes: shape_order
                 .iter()
                 .map(|&i| flat.shapes[i as usize].body.hull().axis)
@@ -671,6 +696,13 @@ impl World {
         self.tri_bvh
             .closest(&shifted, bound, &mut OnTriangles(&mut search));
         search.best
+    }
+
+    /// The shape BVH's references to the shapes (more than `shape_count`
+    /// when some are cut into pieces).
+    #[cfg(test)]
+    pub(crate) fn shape_references(&self) -> usize {
+        self.shape_order.len()
     }
 
     /// `intersect` through the portable kernels (the AVX2 ones must agree).

@@ -567,6 +567,18 @@ fn random_shape(rng: &mut Rng, kind: usize) -> Node {
             ring_radius: rng.range(0.5, 1.5),
             tube_radius: rng.range(0.1, 0.5),
         },
+        6 => {
+            // A thin rod, which the BVH holds in pieces when it is opaque
+            // and slanted.
+            let base = rng.vec(-1.0, 1.0);
+            Shape::Cone {
+                base,
+                base_radius: rng.range(0.03, 0.15),
+                apex: base + rng.unit() * rng.range(2.0, 5.0),
+                apex_radius: rng.range(0.03, 0.15),
+                capped: rng.next() < 0.5,
+            }
+        }
         4 => {
             let c = rng.vec(-1.0, 1.0);
             let (u, v) = rng.unit().any_orthonormal_pair();
@@ -583,7 +595,7 @@ fn random_shape(rng: &mut Rng, kind: usize) -> Node {
                 normals: None,
             }
         }
-        _ => {
+        5 => {
             let op =
                 [CsgOp::Union, CsgOp::Intersection, CsgOp::Difference][(rng.next() * 3.0) as usize];
             let (ka, kb) = ((rng.next() * 2.0) as usize, (rng.next() * 2.0) as usize);
@@ -592,6 +604,7 @@ fn random_shape(rng: &mut Rng, kind: usize) -> Node {
             let c = random_shape(rng, 3);
             return csg(op, vec![a, b, c]);
         }
+        _ => unreachable!("shape kinds are 0 to 6"),
     };
     Node::Shape { shape, material }
 }
@@ -602,7 +615,7 @@ fn random_scene(seed: u64, per_kind: usize) -> Scene {
     let mut rng = Rng::new(seed);
     let mut s = scene_with(vec![]);
     let mut nodes = Vec::new();
-    for kind in 0..6 {
+    for kind in 0..7 {
         for _ in 0..per_kind {
             let m = random_transform(&mut rng);
             nodes.push(group(m, vec![random_shape(&mut rng, kind)]));
@@ -631,6 +644,7 @@ fn random_ray(rng: &mut Rng) -> Ray {
 fn bvh_closest_hit_equals_brute_force_on_random_scenes() {
     for seed in 1..=4 {
         let w = World::build(&random_scene(seed, 12), 0.0).unwrap();
+        assert!(w.shape_references() > w.shape_count(), "no rod was cut");
         let mut rng = Rng::new(seed * 77);
         let mut hits = 0;
         for _ in 0..3000 {
@@ -654,6 +668,7 @@ fn bvh_closest_hit_equals_brute_force_on_random_scenes() {
 fn bvh_transmittance_equals_brute_force_on_random_scenes() {
     for seed in 5..=7 {
         let w = World::build(&random_scene(seed, 12), 0.0).unwrap();
+        assert!(w.shape_references() > w.shape_count(), "no rod was cut");
         let mut rng = Rng::new(seed * 31);
         let mut partial = 0;
         for _ in 0..3000 {
