@@ -1,12 +1,31 @@
 //! Helpers shared by the unit tests.
 
-use std::path::PathBuf;
+use std::path::Path;
 
-/// A fresh, empty folder for the files one test writes; `tag` keeps
-/// tests apart, the process id keeps concurrent runs apart.
-pub fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("prism-test-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh, empty folder for the files one test writes, removed with
+/// everything in it when the value is dropped; it reads as its `Path`.
+pub struct TempDir(tempfile::TempDir);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+/// A `TempDir` whose name starts with `prism-test-{tag}-`, so a test's
+/// leftovers (if the process is killed) say where they came from.
+pub fn temp_dir(tag: &str) -> TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("prism-test-{tag}-"))
+        .tempdir()
+        .expect("create a temporary folder");
+    TempDir(dir)
 }

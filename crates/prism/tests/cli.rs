@@ -1,7 +1,7 @@
 //! The `prism` command as a user runs it: exit codes, diagnostics on
 //! standard error, output files.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn prism(args: &[&str], dir: &Path) -> Output {
@@ -12,11 +12,12 @@ fn prism(args: &[&str], dir: &Path) -> Output {
         .expect("run prism")
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("prism-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for one test's files, removed when the value is dropped.
+fn temp_dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("prism-cli-{name}-"))
+        .tempdir()
+        .expect("create a temporary folder")
 }
 
 fn stderr(o: &Output) -> String {
@@ -33,46 +34,46 @@ fn render_without_a_scene_writes_the_built_in_scene() {
         &[
             "render", "-o", "out.png", "--width", "64", "--height", "48", "-q",
         ],
-        &dir,
+        dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let img = std::fs::read(dir.join("out.png")).unwrap();
+    let img = std::fs::read(dir.path().join("out.png")).unwrap();
     assert_eq!(&img[1..4], b"PNG");
 }
 
 #[test]
 fn render_prints_a_closing_line_with_ray_counts() {
     let dir = temp_dir("closing");
-    std::fs::write(dir.join("s.ray"), SPHERE).unwrap();
+    std::fs::write(dir.path().join("s.ray"), SPHERE).unwrap();
     let o = prism(
         &["render", "s.ray", "--width", "32", "--height", "24"],
-        &dir,
+        dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("768 camera"), "{e}");
     assert!(e.contains("Mrays/s"), "{e}");
-    assert!(dir.join("s.png").exists());
+    assert!(dir.path().join("s.png").exists());
 }
 
 #[test]
 fn bad_input_exits_2_with_a_located_diagnostic() {
     let dir = temp_dir("bad");
     std::fs::write(
-        dir.join("bad.ray"),
+        dir.path().join("bad.ray"),
         SPHERE.replace("#shape_sphere 0 0 0 0 1", "#shape_sphere 0 0 0 zero 1"),
     )
     .unwrap();
-    let o = prism(&["check", "bad.ray"], &dir);
+    let o = prism(&["check", "bad.ray"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert!(e.starts_with("bad.ray:6:21: error: "), "{e}");
     assert!(e.contains(" 6 | #shape_sphere 0 0 0 zero 1\n"), "{e}");
     assert!(e.contains("|                     ^^^^\n"), "{e}");
-    let o = prism(&["render", "bad.ray", "-o", "bad.png"], &dir);
+    let o = prism(&["render", "bad.ray", "-o", "bad.png"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        !dir.join("bad.png").exists(),
+        !dir.path().join("bad.png").exists(),
         "no output file for a refused scene"
     );
 }
@@ -85,11 +86,11 @@ fn strict_turns_warnings_into_errors() {
         "#shape_sphere",
         "#vertex_num 2\n#vertex 0 0 0 0 0 0 0 0\n#shape_sphere",
     );
-    std::fs::write(dir.join("w.ray"), text).unwrap();
-    let o = prism(&["check", "w.ray"], &dir);
+    std::fs::write(dir.path().join("w.ray"), text).unwrap();
+    let o = prism(&["check", "w.ray"], dir.path());
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("warning: `#vertex_num 2`"));
-    let o = prism(&["check", "--strict", "w.ray"], &dir);
+    let o = prism(&["check", "--strict", "w.ray"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("error: `#vertex_num 2`"),
@@ -111,17 +112,17 @@ fn garbage_and_absurd_counts_are_refused() {
             x as u8
         })
         .collect();
-    std::fs::write(dir.join("garbage.ray"), bytes).unwrap();
-    let o = prism(&["check", "garbage.ray"], &dir);
+    std::fs::write(dir.path().join("garbage.ray"), bytes).unwrap();
+    let o = prism(&["check", "garbage.ray"], dir.path());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     // A count of four billion vertices in a tiny file: refused at the count,
     // before anything is allocated for it.
     std::fs::write(
-        dir.join("count.ray"),
+        dir.path().join("count.ray"),
         "#vertex_num 4000000000\n#vertex 0 0 0 0 0 0 0 0\n",
     )
     .unwrap();
-    let o = prism(&["check", "count.ray"], &dir);
+    let o = prism(&["check", "count.ray"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("count.ray:1:13: error: `#vertex_num 4000000000` cannot be right"),
@@ -133,8 +134,8 @@ fn garbage_and_absurd_counts_are_refused() {
 #[test]
 fn info_describes_the_scene() {
     let dir = temp_dir("info");
-    std::fs::write(dir.join("s.ray"), SPHERE).unwrap();
-    let o = prism(&["info", "s.ray"], &dir);
+    std::fs::write(dir.path().join("s.ray"), SPHERE).unwrap();
+    let o = prism(&["info", "s.ray"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains(".ray dialect a2"), "{out}");
@@ -148,11 +149,11 @@ fn info_describes_the_scene() {
 fn sbt_files_are_refused_by_name() {
     let dir = temp_dir("sbt");
     std::fs::write(
-        dir.join("s.ray"),
+        dir.path().join("s.ray"),
         "SBT-raytracer 1.0\ncamera { position = (0,0,0); }\n",
     )
     .unwrap();
-    let o = prism(&["check", "s.ray"], &dir);
+    let o = prism(&["check", "s.ray"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("SBT ray tracer scene"),
@@ -175,16 +176,16 @@ fn unwritable_output_exits_1_and_leaves_nothing() {
             "8",
             "-q",
         ],
-        &dir,
+        dir.path(),
     );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(!dir.join("missing").exists());
+    assert!(!dir.path().join("missing").exists());
 }
 
 #[test]
 fn bad_options_exit_2() {
     let dir = temp_dir("options");
-    let o = prism(&["render", "--camera", "1,2,3", "-o", "x.png"], &dir);
+    let o = prism(&["render", "--camera", "1,2,3", "-o", "x.png"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
         stderr(&o).contains("--camera expects 10 numbers"),
@@ -195,7 +196,7 @@ fn bad_options_exit_2() {
         &[
             "render", "--width", "100000", "--height", "100000", "-o", "x.png",
         ],
-        &dir,
+        dir.path(),
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("GiB"), "{}", stderr(&o));
@@ -208,10 +209,10 @@ fn shapes_without_extent_are_reported() {
         "#shape_sphere 0 0 0 0 1",
         "#shape_sphere 0 0 0 0 0\n#shape_sphere 0 0 0 0 1",
     );
-    std::fs::write(dir.join("d.ray"), text).unwrap();
+    std::fs::write(dir.path().join("d.ray"), text).unwrap();
     let o = prism(
         &["render", "d.ray", "--width", "8", "--height", "8", "-q"],
-        &dir,
+        dir.path(),
     );
     assert_eq!(o.status.code(), Some(0));
     assert!(
@@ -223,8 +224,8 @@ fn shapes_without_extent_are_reported() {
         &[
             "render", "d.ray", "--width", "8", "--height", "8", "-q", "--strict", "-o", "s.png",
         ],
-        &dir,
+        dir.path(),
     );
     assert_eq!(o.status.code(), Some(2));
-    assert!(!dir.join("s.png").exists());
+    assert!(!dir.path().join("s.png").exists());
 }

@@ -388,13 +388,14 @@ fn extend_attribute<T: Copy + Default>(
 mod tests {
     use crate::reader::{load, Loaded};
     use crate::scene::{Node, Scene, Tri};
+    use crate::test_util::{temp_dir, TempDir};
     use glam::Vec3;
-    use std::path::{Path, PathBuf};
+    use std::path::Path;
 
     /// Writes `files` (relative path, contents) into a fresh folder and
     /// returns that folder.
-    fn folder(name: &str, files: &[(&str, &str)]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("prism-obj-{name}-{}", std::process::id()));
+    fn folder(name: &str, files: &[(&str, &str)]) -> TempDir {
+        let dir = temp_dir(&format!("obj-{name}"));
         for (path, text) in files {
             let p = dir.join(path);
             std::fs::create_dir_all(p.parent().unwrap()).unwrap();

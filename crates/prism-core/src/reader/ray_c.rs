@@ -1955,7 +1955,6 @@ mod tests {
             panic!()
         };
         assert_eq!(children, &[Node::Instance(0)]);
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
@@ -1977,7 +1976,6 @@ mod tests {
             dir.join("top.ray").display()
         );
         assert_eq!(e.notes, [note]);
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

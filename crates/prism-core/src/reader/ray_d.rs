@@ -2262,7 +2262,6 @@ mod tests {
         assert!(s.subscenes[b as usize].path.ends_with("sub/b.ray"));
         let (_, b_children) = group(&s.subscenes[b as usize].root);
         assert!(matches!(shape(&b_children[0]).0, Shape::Sphere { radius, .. } if *radius == 7.0));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

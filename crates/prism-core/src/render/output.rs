@@ -210,13 +210,7 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<Film, String> {
 mod tests {
     use super::*;
     use crate::scene::Color;
-
-    fn scratch_dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("prism-output-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&d);
-        fs::create_dir_all(&d).unwrap();
-        d
-    }
+    use crate::test_util::temp_dir;
 
     /// 2×2, unclamped values, top row distinct from the bottom one.
     fn film() -> Film {
@@ -256,7 +250,7 @@ mod tests {
 
     #[test]
     fn exr_round_trip_keeps_raw_values() {
-        let dir = scratch_dir("exr");
+        let dir = temp_dir("output-exr");
         let path = dir.join("f.exr");
         write(&path, &film()).unwrap();
         let read = exr::prelude::read_first_rgba_layer_from_file(
@@ -268,12 +262,11 @@ mod tests {
         )
         .unwrap();
         assert_eq!(read.layer_data.channel_data.pixels, film().pixels);
-        fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
     fn eight_bit_formats_decode_to_the_quantised_bytes() {
-        let dir = scratch_dir("8bit");
+        let dir = temp_dir("output-8bit");
         let expect = film().to_rgb8();
         // (1.5, -0.25, 0.5) -> (255, 0, 128); (0.125, 0.25, 1e-6) -> (32, 64, 0).
         assert_eq!(&expect[0..3], &[255, 0, 128]);
@@ -285,12 +278,11 @@ mod tests {
             assert_eq!(img.as_raw(), &expect, "{ext}");
         }
         assert!(fs::read(dir.join("f.ppm")).unwrap().starts_with(b"P6"));
-        fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
     fn failed_write_leaves_no_file() {
-        let dir = scratch_dir("atomic");
+        let dir = temp_dir("output-atomic");
         // The target is an existing directory: the rename fails after the
         // temporary file was written; neither the temporary nor a partial
         // image may remain.
@@ -314,12 +306,11 @@ mod tests {
         assert_eq!(fs::read(&kept).unwrap(), b"old");
         write(&kept, &film()).unwrap();
         assert_eq!(decode_pfm(&fs::read(&kept).unwrap()).unwrap(), film());
-        fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
     fn aov_files_are_raw_or_displayable() {
-        let dir = scratch_dir("aov");
+        let dir = temp_dir("output-aov");
         let depth = Film {
             width: 2,
             height: 1,
@@ -332,6 +323,5 @@ mod tests {
         let shown = image::open(dir.join("d.png")).unwrap().to_rgb8();
         // One finite depth: white; the miss: black.
         assert_eq!(shown.as_raw(), &[255, 255, 255, 0, 0, 0]);
-        fs::remove_dir_all(dir).unwrap();
     }
 }
