@@ -13,6 +13,7 @@ use crate::scene::{
     Tri,
 };
 use glam::{DVec3, Vec3};
+use std::collections::HashMap;
 
 pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Diagnostic> {
     let text = ctx.text(file);
@@ -22,6 +23,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         part: Part::default(),
         light_colors: Vec::new(),
         material: None,
+        fills: HashMap::new(),
         mesh: None,
         run: Vec::new(),
         seen_viewpoint: false,
@@ -80,6 +82,11 @@ struct NffReader<'a> {
     /// Each light's own colour (`l x y z r g b`), if it gave one.
     light_colors: Vec<Option<Color>>,
     material: Option<MaterialId>,
+    /// The material each distinct `f` line made: SPD files repeat the same
+    /// few (lattice has 8,281 `f` lines and three materials), and one
+    /// entry per line would spread the hits' material loads over a table
+    /// far bigger than the caches.
+    fills: HashMap<[u64; 8], MaterialId>,
     mesh: Option<MeshId>,
     /// Triangles since the last other shape, so file order is kept.
     run: Vec<Tri>,
@@ -219,11 +226,18 @@ impl<'a> NffReader<'a> {
     }
 
     fn fill(&mut self, ctx: &mut LoadContext) -> Result<(), Diagnostic> {
-        let [r, g, b, kd, ks, shine, t, ior] = self
+        let values = self
             .lex
             .numbers::<8>("the `f` values (r g b Kd Ks Shine T ior)")?;
-        let m = nff_material([r, g, b], kd, ks, shine, t, ior);
-        self.material = Some(ctx.scene.add_material(m));
+        let [r, g, b, kd, ks, shine, t, ior] = values;
+        let id = *self
+            .fills
+            .entry(values.map(f64::to_bits))
+            .or_insert_with(|| {
+                ctx.scene
+                    .add_material(nff_material([r, g, b], kd, ks, shine, t, ior))
+            });
+        self.material = Some(id);
         Ok(())
     }
 
@@ -525,6 +539,26 @@ mod tests {
         assert_eq!(m.transmission, Vec3::splat(0.2));
         assert_eq!(m.ior, 1.5);
         assert_eq!(m.emissive, Vec3::ZERO);
+    }
+
+    #[test]
+    fn repeated_fills_share_one_material() {
+        // SPD files restate the material before every object.
+        let red = "f 1 0 0 0.5 0.5 10 0 1\n";
+        let blue = "f 0 0 1 0.5 0.5 10 0 1\n";
+        let s = scene(&format!(
+            "{VIEW}{red}s 0 0 0 1\n{blue}s 3 0 0 1\n{red}s 6 0 0 1\n{blue}s 9 0 0 1\n"
+        ));
+        assert_eq!(s.materials.len(), 2);
+        let materials: Vec<u32> = shapes(&s)
+            .iter()
+            .map(|n| match n {
+                Node::Shape { material, .. } => *material,
+                other => panic!("{other:?}"),
+            })
+            .collect();
+        assert_eq!(materials, [0, 1, 0, 1]);
+        assert_eq!(s.materials[1].diffuse, Vec3::new(0.0, 0.0, 0.5));
     }
 
     #[test]
