@@ -9,8 +9,9 @@ Scenes:
   * the SPD scenes at 512×512: POV-Ray renders ../shared/scenes/spd/pov/NAME.pov,
     prism the NFF of the same scene.
 Each round runs POV-Ray then prism (interleaved, so the machine's noise
-touches both), and the table gives medians and the median of the paired
-ratios POV-Ray wall / prism wall (> 1: prism is faster).
+touches both), and the table gives medians, the median of the paired
+ratios POV-Ray wall / prism wall (> 1: prism is faster) and the lowest and
+highest of those ratios, which show how much the machine moved during the run.
 
 usage: bench/render_vs_povray.py [--rounds 5] [--threads 2] [--only meshes|spd]
        [--meshes ...] [--spd ...]
@@ -53,8 +54,8 @@ def pair(pov_cmd, prism_cmd, rounds, cwd):
         rows.append((wall(pov_cmd, cwd), wall(prism_cmd, cwd)))
     pov = statistics.median(p for p, _ in rows)
     pri = statistics.median(q for _, q in rows)
-    ratio = statistics.median(p / q for p, q in rows)
-    return pov, pri, ratio
+    ratios = [p / q for p, q in rows]
+    return pov, pri, statistics.median(ratios), min(ratios), max(ratios)
 
 
 def main():
@@ -69,8 +70,9 @@ def main():
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "prism"], cwd=ROOT, check=True)
     os.makedirs(WORK, exist_ok=True)
     t = a.threads
-    print(f"| scene | size | POV-Ray +WT{t} wall s | prism --threads {t} wall s | POV / prism (median of pairs) |")
-    print("|---|---|---|---|---|")
+    print(f"| scene | size | POV-Ray +WT{t} wall s | prism --threads {t} wall s | POV / prism (median of pairs) "
+          "| lowest-highest pair |")
+    print("|---|---|---|---|---|---|")
     if a.only != "spd":
         for m in a.meshes:
             sc = common.scene(m)
@@ -84,8 +86,8 @@ def main():
                 pov_cmd = ["povray", f"+I{pov}", f"+O{m}.png", f"+W{w}", f"+H{h}", "-D", "-A", f"+WT{t}"]
                 prism_cmd = [PRISM, "render", sc["path"], "-o", f"{m}-prism.png", "--width", w, "--height", h,
                              "--camera", cam, "--light", light, "--threads", str(t), "-q"]
-                p, q, r = pair(pov_cmd, prism_cmd, a.rounds, WORK)
-                print(f"| {m} | {res} | {p:.3f} | {q:.3f} | {r:.1f} |", flush=True)
+                p, q, r, lo, hi = pair(pov_cmd, prism_cmd, a.rounds, WORK)
+                print(f"| {m} | {res} | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} |", flush=True)
     if a.only != "meshes":
         povdir = os.path.join(WORK, "pov")
         shutil.copytree(os.path.join(SHARED, "scenes", "spd", "pov"), povdir, dirs_exist_ok=True)
@@ -94,8 +96,8 @@ def main():
             nff = os.path.join(SHARED, "scenes", "spd", "nff", s + ".nff")
             prism_cmd = [PRISM, "render", nff, "-o", f"{s}-prism.png", "--width", "512", "--height", "512",
                          "--threads", str(t), "-q"]
-            p, q, r = pair(pov_cmd, prism_cmd, a.rounds, povdir)
-            print(f"| {s} (SPD) | 512x512 | {p:.3f} | {q:.3f} | {r:.1f} |", flush=True)
+            p, q, r, lo, hi = pair(pov_cmd, prism_cmd, a.rounds, povdir)
+            print(f"| {s} (SPD) | 512x512 | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} |", flush=True)
 
 
 if __name__ == "__main__":
