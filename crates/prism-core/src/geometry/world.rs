@@ -663,21 +663,6 @@ impl World {
         (self.finish(&q, &best)).map(|s| SurfaceHit { t: hit.t, ..s })
     }
 
-    /// The shape BVH's closest hit for `q`, starting from the triangles'
-    /// `best` (packets search the triangles first); `record` as in
-    /// `search_closest`.
-    fn shapes_after(&self, q: &Query, best: &Closest, record: bool) -> Closest {
-        let mut search = Search {
-            best: *best,
-            record,
-            ..Search::new(self, q, 0.0)
-        };
-        let shifted = Ray::new(q.o, q.d);
-        self.shape_bvh
-            .closest(&shifted, best.t, &mut OnShapes(&mut search));
-        search.best
-    }
-
     /// Both BVHs' closest-hit traversals for the prepared ray `q`;
     /// `record`: whether the caller builds the hit record.
     #[inline(always)]

@@ -12,11 +12,12 @@
 //! distance tie (two triangles of one object sharing an edge the ray goes
 //! through): the ray that meets one is traced again by `intersect`. Rays the
 //! packet cannot take (moved to the world's bounds by `prepare`, mixed
-//! direction signs, zero direction components) are traced one by one, and
-//! the analytic shapes are searched per ray after the triangles, as
-//! `intersect` does.
+//! direction signs, zero direction components) are traced one by one. The
+//! analytic shapes are searched after the triangles by a second packet
+//! traversal, of the shape BVH, in which each ray keeps its own single-ray
+//! search (see `OnShapePacket`).
 
-use super::{Closest, Found, Hit, Query, World};
+use super::{Closest, Found, Hit, OnShapes, Query, Search, World};
 #[cfg(target_arch = "x86_64")]
 use crate::accel::ray_lanes512::{has_avx512, Avx512};
 #[cfg(target_arch = "x86_64")]
@@ -24,7 +25,7 @@ use crate::accel::simd::{has_avx2, Avx2};
 use crate::accel::simd::{
     BestHits16, Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS,
 };
-use crate::accel::{Packet, PacketKernel, PacketVisitor, PACKET};
+use crate::accel::{Packet, PacketKernel, PacketVisitor, Visitor, PACKET};
 use crate::geometry::triangle::TriHit;
 use crate::geometry::{Ray, SurfaceHit};
 use glam::Vec3;
@@ -35,9 +36,13 @@ trait PacketAnswer: Sized {
     /// The single-ray query, for rays the packet hands back.
     fn single(world: &World, ray: &Ray, t_max: f32) -> Option<Self>;
 
-    /// The answer from the triangles' best for an unmoved ray: the shapes
-    /// are searched from it, then the hit is written out.
-    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self>;
+    /// Whether the answer is the hit record (whose material and object ids
+    /// the shape search prefetches, see `Search::record`).
+    const RECORD: bool;
+
+    /// The answer for unmoved query `q` whose closest hit, triangles and
+    /// shapes searched, is `best`.
+    fn from_closest(world: &World, q: &Query, best: &Closest) -> Option<Self>;
 
     /// `from_best` of a world without shapes whose best is triangle `tri`'s
     /// `hit` (built straight from the lanes: going through a `Closest` made
@@ -52,19 +57,11 @@ impl PacketAnswer for SurfaceHit {
         world.intersect(ray, t_max)
     }
 
-    /// A triangle's record is built straight from the best when there are
-    /// no shapes (`finish` would return the same record: it adds the ray's
-    /// shift, zero, to a positive distance).
+    const RECORD: bool = true;
+
     #[inline(always)]
-    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self> {
-        if world.shapes.is_empty() {
-            return match best.found {
-                Found::Triangle(tri, hit) => Some(Self::of_triangle(world, tri, hit)),
-                _ => None,
-            };
-        }
-        let q = Query::unshifted(ray, t_max);
-        world.finish(&q, &world.shapes_after(&q, best, true))
+    fn from_closest(world: &World, q: &Query, best: &Closest) -> Option<Self> {
+        world.finish(q, best)
     }
 
     #[inline(always)]
@@ -79,14 +76,11 @@ impl PacketAnswer for Hit {
         world.closest_hit(ray, t_max)
     }
 
+    const RECORD: bool = false;
+
     #[inline(always)]
-    fn from_best(world: &World, ray: &Ray, t_max: f32, best: &Closest) -> Option<Self> {
-        let best = if world.shapes.is_empty() {
-            *best
-        } else {
-            world.shapes_after(&Query::unshifted(ray, t_max), best, false)
-        };
-        Hit::of(&best, 0.0)
+    fn from_closest(_: &World, _: &Query, best: &Closest) -> Option<Self> {
+        Hit::of(best, 0.0)
     }
 
     /// `Hit::of` the triangle's best with no shift (`t + 0.0` is `t` for
@@ -225,8 +219,19 @@ impl World {
                 });
             }
         } else {
-            for (i, (ray, out)) in rays.iter().zip(out.iter_mut()).enumerate().take(n) {
-                *out = A::from_best(self, ray, t_max, &leaves.best(i, &bound));
+            let queries: [Query; PACKET] =
+                std::array::from_fn(|i| Query::unshifted(&rays[i.min(n - 1)], t_max));
+            let mut shapes = OnShapePacket {
+                searches: std::array::from_fn(|i| Search {
+                    best: leaves.best(i, &bound),
+                    record: A::RECORD,
+                    ..Search::new(self, &queries[i], 0.0)
+                }),
+            };
+            self.shape_bvh
+                .closest_packet_with::<K>(&packet, &mut bound, &mut shapes);
+            for (i, out) in out.iter_mut().enumerate().take(n) {
+                *out = A::from_closest(self, &queries[i], &shapes.searches[i].best);
             }
         }
         let mut handed_back = single;
@@ -367,6 +372,35 @@ struct OnTrianglePacket<'a> {
     best: BestHits16,
     /// Rays that met a hit at exactly their best distance so far.
     ties: u32,
+}
+
+/// The shape BVH's leaves shown to a packet: each of its rays keeps its
+/// own single-ray search, started from its triangles' best, and meets a
+/// leaf's shapes as `OnShapes` shows them to that ray alone. Its answer is
+/// the single ray's: it is shown every leaf whose box it meets before its
+/// best, and the order does not matter, since every shape is an object of
+/// its own (ties go to the lower object, whichever comes first).
+struct OnShapePacket<'a> {
+    searches: [Search<'a>; PACKET],
+}
+
+impl PacketVisitor for OnShapePacket<'_> {
+    #[inline(always)]
+    fn leaf<K: PacketKernel>(
+        &mut self,
+        start: u32,
+        count: u32,
+        mut rays: u32,
+        bound: &mut [f32; PACKET],
+    ) {
+        while rays != 0 {
+            let r = rays.trailing_zeros() as usize;
+            rays &= rays - 1;
+            // The shape tests are scalar f64: no kernel of the packet's.
+            bound[r] = OnShapes(&mut self.searches[r])
+                .closest::<crate::accel::simd::Portable>(start, count);
+        }
+    }
 }
 
 // The packet's rays are the kernel's lanes.
@@ -526,7 +560,9 @@ impl PacketVisitor for OnTrianglePacket<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::world_tests::{icosphere, scene_with, sphere, triangles, Rng};
+    use crate::geometry::world_tests::{
+        icosphere, random_scene, scene_with, sphere, triangles, Rng,
+    };
     use glam::{DVec3, Vec3};
 
     /// Which kernels `sixteen` runs the packet through.
@@ -679,6 +715,46 @@ mod tests {
                 assert!(hits > rays.len() / 4, "{hits} of {}", rays.len());
                 agree(&w, &rays, 3.0);
             }
+        }
+    }
+
+    /// Every analytic shape kind (spheres, boxes, cones and sliced rods,
+    /// tori, polygons, CSG) among random triangles, seen by camera packets
+    /// through every kernel: the shape BVH's packet traversal gives each
+    /// ray the single ray's answer.
+    #[test]
+    fn camera_packets_through_every_shape_kind_match_single_rays() {
+        for seed in 1..=3 {
+            let w = World::build(&random_scene(seed, 12), 0.0).unwrap();
+            let mut rng = Rng::new(seed * 29);
+            let mut shape_hits = 0;
+            for _ in 0..3 {
+                let eye = (rng.unit() * rng.range(14.0, 20.0)).as_vec3();
+                let look = rng.vec(-2.0, 2.0).as_vec3();
+                let rays = camera_tiles(eye, look, 32, 0.5);
+                let hits = agree(&w, &rays, f32::INFINITY);
+                assert!(hits > rays.len() / 4, "{hits} of {}", rays.len());
+                agree(&w, &rays, 12.0);
+                for chunk in rays.chunks(PACKET) {
+                    let run = |kernels: Kernels| {
+                        let mut out = [None; PACKET];
+                        let ties = sixteen(&w, chunk, f32::INFINITY, &mut out, kernels)?;
+                        Some((out, ties))
+                    };
+                    let (got, ties) = run(Kernels::Portable).unwrap();
+                    for kernels in [Kernels::Avx2, Kernels::Avx512] {
+                        if let Some(other) = run(kernels) {
+                            assert_eq!((got, ties), other);
+                        }
+                    }
+                    for (r, h) in chunk.iter().zip(&got) {
+                        let single = w.intersect_portable(r, f32::INFINITY);
+                        assert_eq!(*h, single, "{r:?}");
+                        shape_hits += h.is_some_and(|h| h.closed) as usize;
+                    }
+                }
+            }
+            assert!(shape_hits > 300, "only {shape_hits} closed-shape hits");
         }
     }
 

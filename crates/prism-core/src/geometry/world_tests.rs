@@ -611,7 +611,7 @@ fn random_shape(rng: &mut Rng, kind: usize) -> Node {
 
 /// A random scene of every primitive kind, each under a random transform,
 /// plus a cloud of random triangles.
-fn random_scene(seed: u64, per_kind: usize) -> Scene {
+pub fn random_scene(seed: u64, per_kind: usize) -> Scene {
     let mut rng = Rng::new(seed);
     let mut s = scene_with(vec![]);
     let mut nodes = Vec::new();
