@@ -718,6 +718,27 @@ mod tests {
         }
     }
 
+    /// One packet of `chunk` through every kernel the CPU has: the same
+    /// answers and ties from each, and each answer the single ray's
+    /// (portable kernels); returns the answers.
+    fn kernels_agree(w: &World, chunk: &[Ray]) -> [Option<SurfaceHit>; PACKET] {
+        let run = |kernels: Kernels| {
+            let mut out = [None; PACKET];
+            let ties = sixteen(w, chunk, f32::INFINITY, &mut out, kernels)?;
+            Some((out, ties))
+        };
+        let (got, ties) = run(Kernels::Portable).unwrap();
+        for kernels in [Kernels::Avx2, Kernels::Avx512, Kernels::Best] {
+            if let Some(other) = run(kernels) {
+                assert_eq!((got, ties), other);
+            }
+        }
+        for (r, h) in chunk.iter().zip(&got) {
+            assert_eq!(*h, w.intersect_portable(r, f32::INFINITY), "{r:?}");
+        }
+        got
+    }
+
     /// Every analytic shape kind (spheres, boxes, cones and sliced rods,
     /// tori, polygons, CSG) among random triangles, seen by camera packets
     /// through every kernel: the shape BVH's packet traversal gives each
@@ -736,22 +757,8 @@ mod tests {
                 assert!(hits > rays.len() / 4, "{hits} of {}", rays.len());
                 agree(&w, &rays, 12.0);
                 for chunk in rays.chunks(PACKET) {
-                    let run = |kernels: Kernels| {
-                        let mut out = [None; PACKET];
-                        let ties = sixteen(&w, chunk, f32::INFINITY, &mut out, kernels)?;
-                        Some((out, ties))
-                    };
-                    let (got, ties) = run(Kernels::Portable).unwrap();
-                    for kernels in [Kernels::Avx2, Kernels::Avx512] {
-                        if let Some(other) = run(kernels) {
-                            assert_eq!((got, ties), other);
-                        }
-                    }
-                    for (r, h) in chunk.iter().zip(&got) {
-                        let single = w.intersect_portable(r, f32::INFINITY);
-                        assert_eq!(*h, single, "{r:?}");
-                        shape_hits += h.is_some_and(|h| h.closed) as usize;
-                    }
+                    let got = kernels_agree(&w, chunk);
+                    shape_hits += got.iter().filter(|h| h.is_some_and(|h| h.closed)).count();
                 }
             }
             assert!(shape_hits > 300, "only {shape_hits} closed-shape hits");
@@ -895,21 +902,7 @@ mod tests {
         let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
         let mut hits = 0;
         for chunk in rays.chunks(PACKET) {
-            let run = |kernels: Kernels| {
-                let mut out = [None; PACKET];
-                let ties = sixteen(&w, chunk, f32::INFINITY, &mut out, kernels)?;
-                Some((out, ties))
-            };
-            let (got, ties) = run(Kernels::Portable).unwrap();
-            for kernels in [Kernels::Avx2, Kernels::Avx512, Kernels::Best] {
-                if let Some(other) = run(kernels) {
-                    assert_eq!((got, ties), other);
-                }
-            }
-            for (r, h) in chunk.iter().zip(&got) {
-                assert_eq!(*h, w.intersect_portable(r, f32::INFINITY));
-                hits += h.is_some() as usize;
-            }
+            hits += kernels_agree(&w, chunk).iter().flatten().count();
         }
         assert!(hits > 200, "{hits}");
     }
