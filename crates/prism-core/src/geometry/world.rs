@@ -11,7 +11,7 @@ use super::{Aabb, Ray};
 use crate::accel::simd::{Kernel, TriLanes, LANES};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
-use crate::scene::{Color, Material, Scene};
+use crate::scene::{Color, Scene};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -173,13 +173,9 @@ impl Query {
 /// ends a shadow query, so none is counted twice. Shapes that let light
 /// through stay whole, so transmittance counts each of their crossings once;
 /// so do all shapes when the pieces might not fit the BVH's index range.
-fn shape_references(shapes: &[Analytic], materials: &[Material]) -> Vec<(u32, Aabb, Ball)> {
+fn shape_references(shapes: &[Analytic], transmission: &[Color]) -> Vec<(u32, Aabb, Ball)> {
     let may_cut = shapes.len().saturating_mul(MAX_PIECES) <= MAX_PRIMITIVES;
-    let opaque = |m: u32| {
-        materials
-            .get(m as usize)
-            .is_none_or(|m| m.transmission == Color::ZERO)
-    };
+    let opaque = |m: u32| material_kt(transmission, m) == Color::ZERO;
     shapes
         .par_iter()
         .enumerate()
@@ -191,6 +187,15 @@ fn shape_references(shapes: &[Analytic], materials: &[Material]) -> Vec<(u32, Aa
             parts.into_iter().map(move |(b, ball)| (i as u32, b, ball))
         })
         .collect()
+}
+
+/// The transmission of `material` in the per-material `transmission`;
+/// unknown materials are opaque.
+fn material_kt(transmission: &[Color], material: u32) -> Color {
+    transmission
+        .get(material as usize)
+        .copied()
+        .unwrap_or(Color::ZERO)
 }
 
 /// Triangles are tested eight at a time (one SIMD test per leaf).
@@ -295,7 +300,8 @@ impl World {
             .reduce(|| Aabb::EMPTY, Aabb::union);
         // The BVH gets the tighter boxes; the world's bounds (which decide
         // where `prepare` moves far rays) stay as they were.
-        let refs = shape_references(&flat.shapes, &scene.materials);
+        let transmission: Vec<Color> = scene.materials.iter().map(|m| m.transmission).collect();
+        let refs = shape_references(&flat.shapes, &transmission);
         let shape_bounds: Vec<Aabb> = refs.iter().map(|r| r.1).collect();
         let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
         let leaves = tri_bvh.renumber_leaves();
@@ -313,7 +319,7 @@ impl World {
             shapes: flat.shapes,
             shape_bvh,
             shape_order,
-            transmission: scene.materials.iter().map(|m| m.transmission).collect(),
+            transmission,
             least_transmittance: 1.0,
             textured: scene
                 .materials
@@ -377,10 +383,7 @@ impl World {
 
     /// The transmission of `material`; unknown ones are opaque.
     fn kt(&self, material: u32) -> Color {
-        self.transmission
-            .get(material as usize)
-            .copied()
-            .unwrap_or(Color::ZERO)
+        material_kt(&self.transmission, material)
     }
 
     /// Shapes left out because they have no extent (zero radius or size,
@@ -857,11 +860,7 @@ impl World {
         if count == 0 {
             return None;
         }
-        let kt = self
-            .transmission
-            .get(material as usize)
-            .copied()
-            .unwrap_or(Color::ZERO);
+        let kt = self.kt(material);
         if kt == Color::ZERO {
             return Some(Color::ZERO);
         }

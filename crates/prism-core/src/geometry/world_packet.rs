@@ -44,7 +44,7 @@ trait PacketAnswer: Sized {
     /// shapes searched, is `best`.
     fn from_closest(world: &World, q: &Query, best: &Closest) -> Option<Self>;
 
-    /// `from_best` of a world without shapes whose best is triangle `tri`'s
+    /// `from_closest` of a world without shapes whose best is triangle `tri`'s
     /// `hit` (built straight from the lanes: going through a `Closest` made
     /// the compiler copy it on the stack in pieces, and reading it back
     /// stalled on store forwarding).
