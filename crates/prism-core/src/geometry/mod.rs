@@ -36,4 +36,5 @@ pub use ray::Ray;
 #[cfg(test)]
 pub(crate) use triangle::intersect as intersect_triangle;
 pub(crate) use triangle::intersect_edges as intersect_triangle_edges;
+pub(crate) use world::NO_SHAPE;
 pub use world::{Hit, SurfaceHit, World};

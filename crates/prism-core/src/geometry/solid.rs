@@ -431,6 +431,12 @@ impl Solid {
         matches!(self.placement, Placement::Round { .. })
     }
 
+    /// Every kind but the torus bounds a convex volume (an open frustum is
+    /// part of the boundary of one).
+    pub fn is_convex(&self) -> bool {
+        !matches!(self.kind, SolidKind::Torus(_))
+    }
+
     pub fn is_closed(&self) -> bool {
         match &self.kind {
             SolidKind::Cone(f) => f.capped,

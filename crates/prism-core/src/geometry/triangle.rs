@@ -6,7 +6,7 @@
 //! `α ≥ 0, β ≥ 0, α + β ≤ 1` of the SPEC (up to rounding).
 
 use super::error::gamma;
-use super::{Aabb, SurfaceHit};
+use super::{Aabb, SurfaceHit, NO_SHAPE};
 use crate::accel::pages::huge_page_vec;
 use crate::accel::simd::{Triangles8, LANES};
 use glam::{Vec2, Vec3};
@@ -331,6 +331,7 @@ impl PackedTriangles {
             object: self.objects[tri],
             closed: false,
             p_error: ng.abs().dot(err),
+            shape: NO_SHAPE,
         }
     }
 }

@@ -39,6 +39,38 @@ pub struct SurfaceHit {
     pub closed: bool,
     /// Bound on the floating-point error of `p`, for offsetting secondary rays.
     pub p_error: f32,
+    /// The world's index of the analytic shape hit, `NO_SHAPE` for
+    /// triangles and CSG (see `World::left_behind`).
+    pub(crate) shape: u32,
+}
+
+/// `SurfaceHit::shape` of a hit on no single analytic shape.
+pub(crate) const NO_SHAPE: u32 = u32::MAX;
+
+/// Which rays leaving a shape cannot cross it again, in exact arithmetic,
+/// so that a query may pass it over (`World::left_behind`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Leaving {
+    /// Any ray: a polygon (a ray leaving a plane, its origin pushed to the
+    /// side it leaves toward, never meets the plane again).
+    Always,
+    /// Rays leaving outward (`dir · ng > 0`): a convex solid (sphere, box,
+    /// cone or cylinder, capped or not), the ray staying in the open
+    /// half-space beyond the tangent plane, which holds none of it.
+    Outward,
+    /// None, or not worth the check: tori and CSG can be met again, and a
+    /// round sphere's own ball test already turns such rays away.
+    Never,
+}
+
+impl Leaving {
+    fn of(body: &Body) -> Leaving {
+        match body {
+            Body::Polygon(_) => Leaving::Always,
+            Body::Solid(s) if s.is_convex() && !s.is_round_sphere() => Leaving::Outward,
+            _ => Leaving::Never,
+        }
+    }
 }
 
 impl SurfaceHit {
@@ -151,6 +183,8 @@ struct Query {
     d64: DVec3,
     t_shift: f32,
     t_max: f32,
+    /// A shape the query passes over (`World::left_behind`), or `NO_SHAPE`.
+    skip: u32,
 }
 
 impl Query {
@@ -162,6 +196,7 @@ impl Query {
             d64: ray.dir.as_dvec3(),
             t_shift: 0.0,
             t_max,
+            skip: NO_SHAPE,
         }
     }
 }
@@ -251,6 +286,8 @@ pub struct World {
     /// the balls of a leaf are tested four at a time.
     shape_balls: BallLanes,
     shape_axes: Vec<Axis>,
+    /// Per shape: whether rays leaving it may pass it over (`left_behind`).
+    shape_leaving: Vec<Leaving>,
     /// Per material: its transmission `Kt`, for shadow rays.
     transmission: Vec<Color>,
     /// A lower bound on the largest channel of the product of `Kt` over
@@ -316,6 +353,7 @@ impl World {
                 .iter()
                 .map(|&i| flat.shapes[i as usize].body.hull().axis)
                 .collect(),
+            shape_leaving: flat.shapes.iter().map(|s| Leaving::of(&s.body)).collect(),
             shapes: flat.shapes,
             shape_bvh,
             shape_order,
@@ -532,10 +570,14 @@ impl World {
         }
     }
 
-    /// Offers shape `i`'s first crossing after the origin. Solids, which
+    /// Offers shape `i`'s first crossing after the origin (none when the
+    /// query passes it over, `Query::skip`). Solids, which
     /// most scenes are made of, are tested here; polygons and CSG, whose
     /// event lists need a large stack frame, out of line.
     fn test_shape(&self, i: u32, q: &Query, best: &mut Closest) {
+        if i == q.skip {
+            return;
+        }
         let Body::Solid(s) = &self.shapes[i as usize].body else {
             return self.test_other_shape(i, q, best);
         };
@@ -572,18 +614,19 @@ impl World {
 
     #[inline]
     fn finish(&self, q: &Query, best: &Closest) -> Option<SurfaceHit> {
-        let solid_hit = |w: WorldSurface, material: u32, object: u32, closed: bool| SurfaceHit {
-            t: best.t,
-            p: w.p,
-            ng: w.ng,
-            ns: w.ng,
-            uv: w.uv,
-            material,
-            object,
-            closed,
-            p_error: w.p_error,
-        };
-        let object = |i: u32| self.shapes[i as usize].object;
+        let solid_hit =
+            |w: WorldSurface, material: u32, i: u32, closed: bool, shape: u32| SurfaceHit {
+                t: best.t,
+                p: w.p,
+                ng: w.ng,
+                ns: w.ng,
+                uv: w.uv,
+                material,
+                object: self.shapes[i as usize].object,
+                closed,
+                p_error: w.p_error,
+                shape,
+            };
         let mut hit = match best.found {
             Found::Nothing => return None,
             Found::Triangle(tri, th) => self.tris.surface(tri as usize, th),
@@ -592,14 +635,14 @@ impl World {
                     return None;
                 };
                 let w = s.surface(q.o64, q.d64, c, self.textured(s.material));
-                solid_hit(w, s.material, object(i), s.is_closed())
+                solid_hit(w, s.material, i, s.is_closed(), i)
             }
             Found::Csg(i, e) => {
                 let Body::Csg(c) = &self.shapes[i as usize].body else {
                     return None;
                 };
                 let (w, material) = c.surface(q.o64, q.d64, &e, |m| self.textured(m));
-                solid_hit(w, material, object(i), true)
+                solid_hit(w, material, i, true, NO_SHAPE)
             }
             Found::Polygon(i, t) => {
                 let Body::Polygon(p) = &self.shapes[i as usize].body else {
@@ -613,9 +656,10 @@ impl World {
                     ns: ph.ns,
                     uv: Vec2::ZERO,
                     material: p.material,
-                    object: object(i),
+                    object: self.shapes[i as usize].object,
                     closed: false,
                     p_error: ph.p_error,
+                    shape: i,
                 }
             }
         };
@@ -628,6 +672,42 @@ impl World {
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<SurfaceHit> {
         let q = self.prepare(ray, t_max);
         self.finish(&q, &self.search_closest(&q, true))
+    }
+
+    /// `intersect` for a ray leaving the hit `from` (spawned by
+    /// `from.spawn_origin`), passing over the shape it leaves when that
+    /// cannot be crossed again (`left_behind`).
+    pub fn intersect_leaving(
+        &self,
+        from: &SurfaceHit,
+        ray: &Ray,
+        t_max: f32,
+    ) -> Option<SurfaceHit> {
+        let q = self.prepare_leaving(from, ray, t_max);
+        self.finish(&q, &self.search_closest(&q, true))
+    }
+
+    /// `prepare` for a ray leaving the hit `from`.
+    #[inline]
+    fn prepare_leaving(&self, from: &SurfaceHit, ray: &Ray, t_max: f32) -> Query {
+        let mut q = self.prepare(ray, t_max);
+        q.skip = self.left_behind(from, ray.dir);
+        q
+    }
+
+    /// The shape a ray leaving `from` in direction `dir` cannot cross
+    /// again, when testing it would cost something (see `Leaving`), or
+    /// `NO_SHAPE`. Passing it over is SPEC 4's "the surface at P itself is
+    /// not counted" made exact instead of left to the origin's offset, and
+    /// saves testing the shape whose bounds the ray surely starts in (all
+    /// of a thin rod's pieces).
+    #[inline]
+    fn left_behind(&self, from: &SurfaceHit, dir: Vec3) -> u32 {
+        match self.shape_leaving.get(from.shape as usize) {
+            Some(Leaving::Always) => from.shape,
+            Some(Leaving::Outward) if dir.dot(from.ng) > 0.0 => from.shape,
+            _ => NO_SHAPE,
+        }
     }
 
     /// What traversal alone knows about the closest hit with `0 < t <
@@ -724,30 +804,51 @@ impl World {
     /// `cutoff` (returning the product so far) or an opaque surface is hit.
     pub fn transmittance(&self, ray: &Ray, t_max: f32, cutoff: f32) -> Color {
         let mut no_hint = u32::MAX;
-        self.transmittance_hinted(ray, t_max, cutoff, &mut no_hint)
+        self.transmittance_of(&self.prepare(ray, t_max), cutoff, &mut no_hint)
     }
 
-    /// `transmittance`, trying the primitive `*occluder` first (an
-    /// `Occluder` from an earlier call; any value is safe): shadow rays of
-    /// one light from nearby points are often blocked by the same one. When
-    /// it is opaque and crosses the segment, the answer is zero without a
-    /// traversal, which would find zero too: it stops at the first opaque
-    /// crossing it meets, or earlier only once the transparent ones take
-    /// the product below `cutoff`, which `least_transmittance` (with a
-    /// margin far above the rounding of the products) rules out.
-    /// `*occluder` becomes what blocked the ray when the traversal found it.
-    pub fn transmittance_hinted(
+    /// `transmittance` of a shadow ray leaving the hit `from` (spawned by
+    /// `from.spawn_origin`), passing over the shape it leaves when that
+    /// cannot be crossed again (`left_behind`), and trying the primitive
+    /// `*occluder` first (an occluder from an earlier call; any value is
+    /// safe): shadow rays of one light from nearby points are often blocked
+    /// by the same one. `*occluder` becomes what blocked the ray when the
+    /// traversal found it.
+    pub fn shadow_transmittance(
+        &self,
+        from: &SurfaceHit,
+        ray: &Ray,
+        t_max: f32,
+        cutoff: f32,
+        occluder: &mut u32,
+    ) -> Color {
+        self.transmittance_of(&self.prepare_leaving(from, ray, t_max), cutoff, occluder)
+    }
+
+    /// `transmittance` trying `*occluder` first, as `shadow_transmittance`
+    /// does, for a ray from no hit.
+    #[cfg(test)]
+    pub(crate) fn transmittance_hinted(
         &self,
         ray: &Ray,
         t_max: f32,
         cutoff: f32,
         occluder: &mut u32,
     ) -> Color {
-        let q = self.prepare(ray, t_max);
-        if (cutoff as f64) < self.least_transmittance * (1.0 - 1e-3) && self.blocks(*occluder, &q) {
+        self.transmittance_of(&self.prepare(ray, t_max), cutoff, occluder)
+    }
+
+    /// The transmittance of query `q`, `*occluder` tried first. When it is
+    /// opaque and crosses the segment, the answer is zero without a
+    /// traversal, which would find zero too: it stops at the first opaque
+    /// crossing it meets, or earlier only once the transparent ones take
+    /// the product below `cutoff`, which `least_transmittance` (with a
+    /// margin far above the rounding of the products) rules out.
+    fn transmittance_of(&self, q: &Query, cutoff: f32, occluder: &mut u32) -> Color {
+        if (cutoff as f64) < self.least_transmittance * (1.0 - 1e-3) && self.blocks(*occluder, q) {
             return Color::ZERO;
         }
-        let mut search = Search::new(self, &q, cutoff);
+        let mut search = Search::new(self, q, cutoff);
         let shifted = Ray::new(q.o, q.d);
         self.tri_bvh
             .any(&shifted, q.t_max, &mut OnTriangles(&mut search));
@@ -765,6 +866,9 @@ impl World {
     /// that the segment `(0, t_max)` crosses, by the same tests as the
     /// traversals.
     fn blocks(&self, occluder: u32, q: &Query) -> bool {
+        if occluder == q.skip {
+            return false;
+        }
         let t_max = q.t_max as f64;
         if occluder & TRIANGLE_OCCLUDER != 0 {
             let tri = (occluder & !TRIANGLE_OCCLUDER) as usize;
@@ -829,8 +933,12 @@ impl World {
     }
 
     /// Multiplies `s` by the transmission of every crossing of shape `i`
-    /// on `(0, t_max)`; `Some` when the query can stop with that answer.
+    /// on `(0, t_max)` (none when the query passes it over); `Some` when
+    /// the query can stop with that answer.
     fn attenuate_shape(&self, i: u32, q: &Query, cutoff: f32, s: &mut Color) -> Option<Color> {
+        if i == q.skip {
+            return None;
+        }
         let t_max = q.t_max as f64;
         let on_segment = |t: f64| t > 0.0 && t < t_max;
         match &self.shapes[i as usize].body {
@@ -1076,6 +1184,10 @@ impl Visitor for OnShapes<'_, '_> {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "world_leaving_tests.rs"]
+mod leaving_tests;
 
 #[cfg(test)]
 mod prepare_tests {

@@ -634,7 +634,7 @@ pub fn random_scene(seed: u64, per_kind: usize) -> Scene {
     s
 }
 
-fn random_ray(rng: &mut Rng) -> Ray {
+pub fn random_ray(rng: &mut Rng) -> Ray {
     let o = rng.vec(-14.0, 14.0);
     let target = rng.vec(-8.0, 8.0);
     Ray::new(o.as_vec3(), (target - o).normalize().as_vec3())

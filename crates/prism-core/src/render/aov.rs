@@ -124,6 +124,7 @@ mod tests {
             object,
             closed: true,
             p_error: 0.0,
+            shape: crate::geometry::NO_SHAPE,
         }
     }
 

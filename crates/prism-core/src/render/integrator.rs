@@ -87,6 +87,20 @@ impl<'a> Whitted<'a> {
         self.trace_from(ray, hit.as_ref(), depth, weight, st)
     }
 
+    /// `trace` of a ray leaving the hit `from` (see
+    /// `World::intersect_leaving`).
+    fn trace_leaving(
+        &self,
+        from: &SurfaceHit,
+        ray: &Ray,
+        depth: u32,
+        weight: Color,
+        st: &mut PixelState,
+    ) -> Color {
+        let hit = self.world.intersect_leaving(from, ray, f32::INFINITY);
+        self.trace_from(ray, hit.as_ref(), depth, weight, st)
+    }
+
     /// `trace` with the ray's closest hit already found (camera rays are
     /// intersected as packets).
     pub fn trace_from(
@@ -127,14 +141,15 @@ impl<'a> Whitted<'a> {
             let r = reflect(n, w).normalize();
             let next = Ray::new(hit.spawn_origin(r), r);
             st.stats.reflected += 1;
-            color += s.specular * self.trace(&next, depth - 1, reflected_weight, st);
+            color += s.specular * self.trace_leaving(hit, &next, depth - 1, reflected_weight, st);
         }
         let transmitted_weight = weight * s.transmission;
         if self.worth_tracing(transmitted_weight) {
             if let Some(t) = self.transmitted_direction(ray, hit) {
                 let next = Ray::new(hit.spawn_origin(t), t);
                 st.stats.transmitted += 1;
-                color += s.transmission * self.trace(&next, depth - 1, transmitted_weight, st);
+                color += s.transmission
+                    * self.trace_leaving(hit, &next, depth - 1, transmitted_weight, st);
             }
         }
         color
@@ -209,7 +224,7 @@ impl<'a> Whitted<'a> {
             };
             let origin = hit.spawn_origin(dir);
             st.stats.shadow += 1;
-            sum += self.transmittance(slot, &Ray::new(origin, dir), t_max, st.occluders);
+            sum += self.transmittance(slot, hit, &Ray::new(origin, dir), t_max, st.occluders);
         }
         // One ray (the common case) needs no division.
         if n == 1 {
@@ -219,19 +234,19 @@ impl<'a> Whitted<'a> {
         }
     }
 
-    /// The shadow ray's transmittance, the last occluder of its `slot`
-    /// tried first.
+    /// The transmittance of the shadow ray leaving `hit`, the last
+    /// occluder of its `slot` tried first.
     fn transmittance(
         &self,
         slot: Option<usize>,
+        hit: &SurfaceHit,
         ray: &Ray,
         t_max: f32,
         occluders: &mut Occluders,
     ) -> Color {
-        match slot.and_then(|s| occluders.0.get_mut(s)) {
-            Some(last) => (self.world).transmittance_hinted(ray, t_max, self.cutoff, last),
-            None => self.world.transmittance(ray, t_max, self.cutoff),
-        }
+        let mut unremembered = u32::MAX;
+        let last = (slot.and_then(|s| occluders.0.get_mut(s))).unwrap_or(&mut unremembered);
+        (self.world).shadow_transmittance(hit, ray, t_max, self.cutoff, last)
     }
 
     fn material(&self, hit: &SurfaceHit) -> &Material {
