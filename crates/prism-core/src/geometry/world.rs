@@ -813,7 +813,7 @@ impl World {
     /// `*occluder` first (an occluder from an earlier call; any value is
     /// safe): shadow rays of one light from nearby points are often blocked
     /// by the same one. `*occluder` becomes what blocked the ray when the
-    /// traversal found it.
+    /// traversal found it, and no hint (`u32::MAX`) when nothing did.
     pub fn shadow_transmittance(
         &self,
         from: &SurfaceHit,
@@ -856,9 +856,12 @@ impl World {
             self.shape_bvh
                 .any(&shifted, q.t_max, &mut OnShapes(&mut search));
         }
-        if search.done.is_some() {
-            *occluder = search.occluder;
-        }
+        // Nothing blocked the ray: the next ones (its neighbours) are
+        // likely lit too, and skip the hint's test.
+        *occluder = match search.done {
+            Some(_) => search.occluder,
+            None => u32::MAX,
+        };
         search.done.unwrap_or(search.shade)
     }
 
@@ -1347,8 +1350,9 @@ mod hint_tests {
                 }
                 blocked += (expected == Color::ZERO) as usize;
             }
-            // Random targets: the hint is right only now and then.
-            assert!(blocked > 1000 && skipped > 100, "{blocked} {skipped}");
+            // Random targets: the hint is right only now and then (and the
+            // carried one is cleared by every ray found unblocked).
+            assert!(blocked > 1000 && skipped > 50, "{blocked} {skipped}");
         }
     }
 
