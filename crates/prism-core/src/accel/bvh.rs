@@ -319,10 +319,20 @@ impl Bvh {
                 let node = &self.nodes[at as usize];
                 let mut near = [0.0; LANES];
                 let mut mask = K::boxes(&node.boxes, &r, t_max, &mut near) & node.valid;
-                while mask != 0 {
-                    let i = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    stack.push(node.child[i]);
+                if mask != 0 {
+                    // The highest lane next, the others waiting in the
+                    // order they come off the stack (highest first): the
+                    // order of pushing them all, without the round trip
+                    // through the stack for the one taken.
+                    let next = 31 - mask.leading_zeros() as usize;
+                    mask &= !(1 << next);
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        stack.push(node.child[i]);
+                    }
+                    at = node.child[next];
+                    continue;
                 }
             }
             match stack.pop() {
