@@ -464,6 +464,7 @@ impl World {
             + self.shape_order.capacity() * 4
             + self.shape_balls.memory_bytes()
             + self.shape_axes.capacity() * std::mem::size_of::<Axis>()
+            + self.shape_leaving.capacity() * std::mem::size_of::<Leaving>()
             + self.transmission.capacity() * 12
             + self.textured.capacity()
             + self.tri_bvh.memory_bytes()
