@@ -1091,6 +1091,11 @@ impl OnShapes<'_, '_> {
     #[inline(always)]
     fn may_cross(&self, j: usize, limit: f64) -> bool {
         let s = &*self.0;
+        // The shape passed over first: a ray leaving a rod meets one of
+        // its pieces in most leaves it reaches at the start.
+        if s.q.skip != NO_SHAPE && s.world.shape_order[j] == s.q.skip {
+            return false;
+        }
         let ball = s.world.shape_balls.ball(j);
         ball.may_cross(s.line.o(), s.line.d(), s.line.inv_dd(), 0.0, limit) && self.axis_allows(j)
     }
