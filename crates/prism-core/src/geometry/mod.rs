@@ -11,7 +11,9 @@
 //!   a CSG node is no operand and renders as ordinary primitives.
 //! * `error`: pbrt-v4 style error bounds and offset ray origins.
 //! * `ball_lanes`: the shapes' bounding balls, tested four at a time.
-//! * `world`: the queries, through `crate::accel::Bvh`.
+//! * `world`: the queries, through `crate::accel::Bvh`; a secondary ray
+//!   passes over the shape it leaves when it cannot meet it again
+//!   (`World::intersect_leaving`, `World::shadow_transmittance`).
 
 mod aabb;
 mod ball_lanes;
