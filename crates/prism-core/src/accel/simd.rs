@@ -48,10 +48,10 @@ impl RayBoxes {
 /// culls a box the ray touches.
 pub const FAR_SCALE: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5 / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Eight triangles `[v1, e1, e2]` (first corner, `e1 = v2 - v1`, `e2 = v3
-/// - v1`: the test's own first subtractions, done once when the blocks are
-/// packed), structure of arrays: `rows[3 * k + axis][lane]` is `axis` of
-/// vector `k` (288 bytes, one leaf's worth).
+/// Eight triangles `[v1, e1, e2]` (first corner, `e1 = v2 - v1`,
+/// `e2 = v3 - v1`: the test's own first subtractions, done once when the
+/// blocks are packed), structure of arrays: `rows[3 * k + axis][lane]` is
+/// `axis` of vector `k` (288 bytes, one leaf's worth).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 pub struct Triangles8 {

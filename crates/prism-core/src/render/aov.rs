@@ -55,7 +55,7 @@ impl Aov {
     }
 }
 
-/// The AOV mapped to [0,1] for 8-bit files (see the module documentation).
+/// The AOV mapped to \[0,1\] for 8-bit files (see the module documentation).
 pub fn to_displayable(film: &Film, aov: Aov) -> Film {
     let pixels = match aov {
         Aov::Depth => {

@@ -50,7 +50,7 @@ impl Film {
     }
 }
 
-/// One channel to 8 bits: clamp to [0,1], then `floor(255·c + 0.5)` (halves
+/// One channel to 8 bits: clamp to \[0,1\], then `floor(255·c + 0.5)` (halves
 /// round up), no gamma curve (SPEC 5). NaN, which no correct scene makes,
 /// becomes 0.
 pub fn quantize(c: f32) -> u8 {

@@ -150,7 +150,7 @@ fn temp_path(path: &Path) -> io::Result<PathBuf> {
     Ok(path.with_file_name(temp))
 }
 
-/// Reads a PFM file written by [`write`] (colour `PF`, either byte order).
+/// Reads a PFM file written by [`write()`] (colour `PF`, either byte order).
 pub fn decode_pfm(bytes: &[u8]) -> Result<Film, String> {
     let mut fields = Vec::new();
     let mut at = 0;
