@@ -82,8 +82,13 @@ pub struct RenderArgs {
     /// Replace the camera: "ex,ey,ez,lx,ly,lz,ux,uy,uz,half_angle_deg".
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
-    /// Replace the lights (repeatable): "point,x,y,z[,r,g,b]" or "dir,dx,dy,dz[,r,g,b]".
-    #[arg(long, allow_hyphen_values = true)]
+    /// Replace the lights (repeatable); the help text gives the syntax
+    /// (it is not a doc comment, whose brackets rustdoc would read as links).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        help = "Replace the lights (repeatable): \"point,x,y,z[,r,g,b]\" or \"dir,dx,dy,dz[,r,g,b]\""
+    )]
     pub light: Vec<String>,
     /// No progress bar and no closing line.
     #[arg(short, long)]
