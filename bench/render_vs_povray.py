@@ -12,6 +12,11 @@ Each round runs POV-Ray then prism (interleaved, so the machine's noise
 touches both), and the table gives medians, the median of the paired
 ratios POV-Ray wall / prism wall (> 1: prism is faster) and the lowest and
 highest of those ratios, which show how much the machine moved during the run.
+The last column is POV-Ray's fastest wall over prism's fastest: a busy host
+only ever slows a run down, so each side's best is the run it disturbed
+least, and their ratio does not move with a burst that hit one side of a
+pair (on a shared host, bursts slow prism's short compute-bound runs by more
+than POV-Ray's, whose wall is mostly fixed start-up).
 
 usage: bench/render_vs_povray.py [--rounds 5] [--threads 2] [--only meshes|spd]
        [--meshes ...] [--spd ...]
@@ -55,7 +60,8 @@ def pair(pov_cmd, prism_cmd, rounds, cwd):
     pov = statistics.median(p for p, _ in rows)
     pri = statistics.median(q for _, q in rows)
     ratios = [p / q for p, q in rows]
-    return pov, pri, statistics.median(ratios), min(ratios), max(ratios)
+    best = min(p for p, _ in rows) / min(q for _, q in rows)
+    return pov, pri, statistics.median(ratios), min(ratios), max(ratios), best
 
 
 def main():
@@ -71,8 +77,8 @@ def main():
     os.makedirs(WORK, exist_ok=True)
     t = a.threads
     print(f"| scene | size | POV-Ray +WT{t} wall s | prism --threads {t} wall s | POV / prism (median of pairs) "
-          "| lowest-highest pair |")
-    print("|---|---|---|---|---|---|")
+          "| lowest-highest pair | fastest POV / fastest prism |")
+    print("|---|---|---|---|---|---|---|")
     if a.only != "spd":
         for m in a.meshes:
             sc = common.scene(m)
@@ -86,8 +92,9 @@ def main():
                 pov_cmd = ["povray", f"+I{pov}", f"+O{m}.png", f"+W{w}", f"+H{h}", "-D", "-A", f"+WT{t}"]
                 prism_cmd = [PRISM, "render", sc["path"], "-o", f"{m}-prism.png", "--width", w, "--height", h,
                              "--camera", cam, "--light", light, "--threads", str(t), "-q"]
-                p, q, r, lo, hi = pair(pov_cmd, prism_cmd, a.rounds, WORK)
-                print(f"| {m} | {res} | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} |", flush=True)
+                p, q, r, lo, hi, best = pair(pov_cmd, prism_cmd, a.rounds, WORK)
+                print(f"| {m} | {res} | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} | {best:.1f} |",
+                      flush=True)
     if a.only != "meshes":
         povdir = os.path.join(WORK, "pov")
         shutil.copytree(os.path.join(SHARED, "scenes", "spd", "pov"), povdir, dirs_exist_ok=True)
@@ -96,8 +103,9 @@ def main():
             nff = os.path.join(SHARED, "scenes", "spd", "nff", s + ".nff")
             prism_cmd = [PRISM, "render", nff, "-o", f"{s}-prism.png", "--width", "512", "--height", "512",
                          "--threads", str(t), "-q"]
-            p, q, r, lo, hi = pair(pov_cmd, prism_cmd, a.rounds, povdir)
-            print(f"| {s} (SPD) | 512x512 | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} |", flush=True)
+            p, q, r, lo, hi, best = pair(pov_cmd, prism_cmd, a.rounds, povdir)
+            print(f"| {s} (SPD) | 512x512 | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} | {best:.1f} |",
+                  flush=True)
 
 
 if __name__ == "__main__":
