@@ -64,6 +64,11 @@ def pair(pov_cmd, prism_cmd, rounds, cwd):
     return pov, pri, statistics.median(ratios), min(ratios), max(ratios), best
 
 
+def print_row(scene, size, result):
+    p, q, r, lo, hi, best = result
+    print(f"| {scene} | {size} | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} | {best:.1f} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=5)
@@ -92,9 +97,7 @@ def main():
                 pov_cmd = ["povray", f"+I{pov}", f"+O{m}.png", f"+W{w}", f"+H{h}", "-D", "-A", f"+WT{t}"]
                 prism_cmd = [PRISM, "render", sc["path"], "-o", f"{m}-prism.png", "--width", w, "--height", h,
                              "--camera", cam, "--light", light, "--threads", str(t), "-q"]
-                p, q, r, lo, hi, best = pair(pov_cmd, prism_cmd, a.rounds, WORK)
-                print(f"| {m} | {res} | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} | {best:.1f} |",
-                      flush=True)
+                print_row(m, res, pair(pov_cmd, prism_cmd, a.rounds, WORK))
     if a.only != "meshes":
         povdir = os.path.join(WORK, "pov")
         shutil.copytree(os.path.join(SHARED, "scenes", "spd", "pov"), povdir, dirs_exist_ok=True)
@@ -103,9 +106,7 @@ def main():
             nff = os.path.join(SHARED, "scenes", "spd", "nff", s + ".nff")
             prism_cmd = [PRISM, "render", nff, "-o", f"{s}-prism.png", "--width", "512", "--height", "512",
                          "--threads", str(t), "-q"]
-            p, q, r, lo, hi, best = pair(pov_cmd, prism_cmd, a.rounds, povdir)
-            print(f"| {s} (SPD) | 512x512 | {p:.3f} | {q:.3f} | {r:.1f} | {lo:.1f}-{hi:.1f} | {best:.1f} |",
-                  flush=True)
+            print_row(f"{s} (SPD)", "512x512", pair(pov_cmd, prism_cmd, a.rounds, povdir))
 
 
 if __name__ == "__main__":
