@@ -178,47 +178,55 @@ impl Bvh {
     /// popped.
     #[inline]
     pub fn closest(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        // An empty tree (a world of triangles has no shapes, and the other
+        // way round) returns before the call: its frame alone costs more.
+        let Some(root) = self.root else { return };
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { self.closest_avx2(ray, t_max, visitor) };
+            return unsafe { self.closest_avx2(root, ray, t_max, visitor) };
         }
-        self.closest_with::<Portable>(ray, t_max, visitor)
+        self.closest_with::<Portable>(root, ray, t_max, visitor)
     }
 
     /// Visits every leaf the ray meets on `[0, t_max]` until
     /// `visitor.any` returns `true`.
     #[inline]
     pub fn any(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        let Some(root) = self.root else { return };
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { self.any_avx2(ray, t_max, visitor) };
+            return unsafe { self.any_avx2(root, ray, t_max, visitor) };
         }
-        self.any_with::<Portable>(ray, t_max, visitor)
+        self.any_with::<Portable>(root, ray, t_max, visitor)
     }
 
     /// The portable traversals, for testing them on machines with AVX2.
     #[cfg(test)]
     pub(crate) fn closest_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<Portable>(ray, t_max, visitor)
+        if let Some(root) = self.root {
+            self.closest_with::<Portable>(root, ray, t_max, visitor)
+        }
     }
 
     #[cfg(test)]
     pub(crate) fn any_portable(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<Portable>(ray, t_max, visitor)
+        if let Some(root) = self.root {
+            self.any_with::<Portable>(root, ray, t_max, visitor)
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn closest_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<super::simd::Avx2>(ray, t_max, visitor)
+    unsafe fn closest_avx2(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.closest_with::<super::simd::Avx2>(root, ray, t_max, visitor)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn any_avx2(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<super::simd::Avx2>(ray, t_max, visitor)
+    unsafe fn any_avx2(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        self.any_with::<super::simd::Avx2>(root, ray, t_max, visitor)
     }
 
     /// Starts loading node `r` (not a leaf), which the traversal has just
@@ -238,8 +246,14 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn closest_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        let Some(mut at) = self.root else { return };
+    fn closest_with<K: Kernel>(
+        &self,
+        root: Ref,
+        ray: &Ray,
+        t_max: f32,
+        visitor: &mut impl Visitor,
+    ) {
+        let mut at = root;
         let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut bound = t_max;
         let mut stack = Stack::<(Ref, f32)>::new();
@@ -305,8 +319,8 @@ impl Bvh {
     }
 
     #[inline(always)]
-    fn any_with<K: Kernel>(&self, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        let Some(mut at) = self.root else { return };
+    fn any_with<K: Kernel>(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
+        let mut at = root;
         let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut stack = Stack::<Ref>::new();
         loop {
