@@ -10,6 +10,7 @@
 
 use crate::geometry::intersect_triangle_edges;
 use glam::Vec3;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 pub const LANES: usize = 8;
 
@@ -499,18 +500,30 @@ mod ray_lanes {
     }
 }
 
-/// Whether the AVX2 kernels can run here (checked once, then cached by
-/// `std`).
+/// Whether the AVX2 kernels can run here: detected once, then one load
+/// (every query asks two or three times, and `std`'s cache takes a load and
+/// two tests per feature).
 #[inline]
 pub fn has_avx2() -> bool {
+    match AVX2.load(Ordering::Relaxed) {
+        YES => true,
+        NO => false,
+        _ => detect_avx2(),
+    }
+}
+
+const NO: u8 = 0;
+const YES: u8 = 1;
+static AVX2: AtomicU8 = AtomicU8::new(u8::MAX);
+
+#[cold]
+fn detect_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
-    {
-        is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
-    }
+    let found = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma");
     #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    let found = false;
+    AVX2.store(if found { YES } else { NO }, Ordering::Relaxed);
+    found
 }
 
 #[cfg(all(test, target_arch = "x86_64"))]
