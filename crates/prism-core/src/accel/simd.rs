@@ -514,6 +514,7 @@ pub fn has_avx2() -> bool {
 
 const NO: u8 = 0;
 const YES: u8 = 1;
+/// `NO`, `YES`, or any other value until the first detection.
 static AVX2: AtomicU8 = AtomicU8::new(u8::MAX);
 
 #[cold]
