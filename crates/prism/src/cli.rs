@@ -82,8 +82,8 @@ pub struct RenderArgs {
     /// Replace the camera: "ex,ey,ez,lx,ly,lz,ux,uy,uz,half_angle_deg".
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
-    /// Replace the lights (repeatable); the help text gives the syntax
-    /// (it is not a doc comment, whose brackets rustdoc would read as links).
+    /// Replace the lights (repeatable). The syntax is in `help` rather than
+    /// here because rustdoc would read its brackets as links.
     #[arg(
         long,
         allow_hyphen_values = true,
