@@ -256,7 +256,8 @@ impl Bvh {
         let mut at = root;
         let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
         let mut bound = t_max;
-        let mut stack = Stack::<(Ref, f32)>::new();
+        let mut slots = stack_slots();
+        let mut stack = Stack::<(Ref, f32)>::new(&mut slots);
         loop {
             if at & LEAF != 0 {
                 let (start, count) = leaf_range(at);
@@ -322,7 +323,8 @@ impl Bvh {
     fn any_with<K: Kernel>(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
         let mut at = root;
         let r = K::ray(&RayBoxes::new(ray.origin, ray.dir));
-        let mut stack = Stack::<Ref>::new();
+        let mut slots = stack_slots();
+        let mut stack = Stack::<Ref>::new(&mut slots);
         loop {
             if at & LEAF != 0 {
                 let (start, count) = leaf_range(at);
@@ -371,21 +373,31 @@ pub(super) fn sort_far_to_near(hits: &mut [(Ref, f32)]) {
     }
 }
 
-/// The traversal stack, left uninitialised (zeroing a few kilobytes per ray
-/// would cost more than most traversals). It cannot overflow: each of at
-/// most `MAX_DEPTH` levels pushes at most seven entries.
-pub(super) struct Stack<T: Copy> {
-    items: [MaybeUninit<T>; STACK],
+/// The slots of a traversal stack, left uninitialised (zeroing a few
+/// kilobytes per ray would cost more than most traversals).
+pub(super) type StackSlots<T> = [MaybeUninit<T>; STACK];
+
+/// The uninitialised slots a `Stack` borrows.
+#[inline(always)]
+pub(super) fn stack_slots<T: Copy>() -> StackSlots<T> {
+    [const { MaybeUninit::uninit() }; STACK]
+}
+
+/// The traversal stack over borrowed slots. Its length is kept apart from
+/// the slots so that it lives in a register: inside one struct with them,
+/// every push stored it and loaded it back (the compiler cannot tell that a
+/// slot written at a run-time index is not the length). It cannot
+/// overflow: each of at most `MAX_DEPTH` levels pushes at most seven
+/// entries.
+pub(super) struct Stack<'s, T: Copy> {
+    items: &'s mut StackSlots<T>,
     len: usize,
 }
 
-impl<T: Copy> Stack<T> {
+impl<'s, T: Copy> Stack<'s, T> {
     #[inline(always)]
-    pub(super) fn new() -> Self {
-        Stack {
-            items: [const { MaybeUninit::uninit() }; STACK],
-            len: 0,
-        }
+    pub(super) fn new(items: &'s mut StackSlots<T>) -> Self {
+        Stack { items, len: 0 }
     }
 
     #[inline(always)]

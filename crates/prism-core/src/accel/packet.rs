@@ -15,7 +15,7 @@
 //! traversal shows it; the visitor keeps the closest hit, so the answer is
 //! the single ray's (the world handles order-dependent exact ties).
 
-use super::bvh::{leaf_of, sort_far_to_near, Bvh, Stack};
+use super::bvh::{leaf_of, sort_far_to_near, stack_slots, Bvh, Stack};
 use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 #[cfg(target_arch = "x86_64")]
 use super::{
@@ -494,7 +494,8 @@ impl Bvh {
         // Where the box of `at` is; `None` for a root leaf (no box to test).
         let mut at_box: Option<(u32, u32)> = None;
         let mut widest = K::widest(packet, bound);
-        let mut stack = Stack::<Waiting>::new();
+        let mut slots = stack_slots();
+        let mut stack = Stack::<Waiting>::new(&mut slots);
         loop {
             if let Some((start, count)) = leaf_of(at) {
                 let rays = match at_box {
