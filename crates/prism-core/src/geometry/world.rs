@@ -310,7 +310,10 @@ impl World {
     /// shapes get a BVH each: triangle leaves are then runs of the packed
     /// triangle arrays, tested eight at a time.
     pub fn build(scene: &Scene, time: f64) -> Result<World, Diagnostic> {
-        let flat = flatten(scene, time)?;
+        let mut flat = flatten(scene, time)?;
+        // The shapes were pushed one by one: up to half of the vector's
+        // room is spare, which the world would hold while rendering.
+        flat.shapes.shrink_to_fit();
         if flat.tris.len() > MAX_PRIMITIVES || flat.shapes.len() > MAX_PRIMITIVES {
             let path = scene
                 .files

@@ -1071,3 +1071,19 @@ fn shapes_without_extent_are_counted_not_silently_lost() {
     assert_eq!(world.degenerate_shape_count(), 2);
     assert_eq!(world.object_count(), 3);
 }
+
+#[test]
+fn the_world_keeps_no_spare_room_for_its_shapes() {
+    // Pushed one by one, 1025 shapes left room for 2048 in their vector,
+    // which the world held while rendering.
+    let nodes = (0..1025)
+        .map(|i| sphere(DVec3::new(3.0 * i as f64, 0.0, 0.0), 1.0, 0))
+        .collect();
+    let world = World::build(&scene_with(nodes), 0.0).unwrap();
+    let shapes = 1025 * std::mem::size_of::<crate::geometry::flatten::Analytic>();
+    assert!(
+        world.memory_bytes() < shapes * 3 / 2,
+        "{} bytes for {shapes} bytes of shapes",
+        world.memory_bytes()
+    );
+}
