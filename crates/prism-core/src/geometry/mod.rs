@@ -39,4 +39,4 @@ pub use ray::Ray;
 pub(crate) use triangle::intersect as intersect_triangle;
 pub(crate) use triangle::intersect_edges as intersect_triangle_edges;
 pub(crate) use world::NO_SHAPE;
-pub use world::{Hit, SurfaceHit, World};
+pub use world::{Hit, PacketSimd, SurfaceHit, World};

@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 #[path = "world_packet.rs"]
 mod packet;
+pub use packet::PacketSimd;
 
 /// What the renderer needs to know about the closest hit.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -95,24 +95,59 @@ impl PacketAnswer for Hit {
     }
 }
 
+/// The widest SIMD a packet query may use when the CPU has a choice.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PacketSimd {
+    /// AVX-512 where the CPU has it: the fastest for packets traced on
+    /// their own (`prism-raycast`'s packet rows: 1.06-1.4× the AVX2 kernels
+    /// on the peer meshes).
+    #[default]
+    Widest,
+    /// AVX2 at most. In whole renders, where camera packets are a small
+    /// part of the work between single rays and shading, the AVX-512
+    /// kernels measured slower: the SPD scenes' wall at 512² 0.91-0.95× with
+    /// these (median of pairs), the meshes within a few per cent either way
+    /// (BENCHMARKS.md, session 10).
+    Avx2,
+}
+
 impl World {
     /// `out[i] = self.intersect(&rays[i], t_max)` for every `i` below both
     /// lengths. Fastest when consecutive groups of sixteen rays are
     /// coherent (a 4×4 pixel tile of a pinhole camera).
     pub fn intersect_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<SurfaceHit>]) {
-        self.packet_query(rays, t_max, out)
+        self.packet_query(PacketSimd::Widest, rays, t_max, out)
+    }
+
+    /// `intersect_packet` with the kernels `simd` allows (the answers are
+    /// the same bit for bit; only the speed differs).
+    pub fn intersect_packet_with(
+        &self,
+        simd: PacketSimd,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<SurfaceHit>],
+    ) {
+        self.packet_query(simd, rays, t_max, out)
     }
 
     /// `out[i] = self.closest_hit(&rays[i], t_max)`, as `intersect_packet`
     /// casts them: the like-for-like query of Embree's `rtcIntersect16`.
     pub fn closest_hit_packet(&self, rays: &[Ray], t_max: f32, out: &mut [Option<Hit>]) {
-        self.packet_query(rays, t_max, out)
+        self.packet_query(PacketSimd::Widest, rays, t_max, out)
     }
 
     #[inline(always)]
-    fn packet_query<A: PacketAnswer>(&self, rays: &[Ray], t_max: f32, out: &mut [Option<A>]) {
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
+    fn packet_query<A: PacketAnswer>(
+        &self,
+        simd: PacketSimd,
+        rays: &[Ray],
+        t_max: f32,
+        out: &mut [Option<A>],
+    ) {
         #[cfg(target_arch = "x86_64")]
-        if has_avx512() {
+        if simd == PacketSimd::Widest && has_avx512() {
             // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
             return unsafe { self.packet_query_avx512(rays, t_max, out) };
         }
@@ -611,19 +646,22 @@ mod tests {
         }
     }
 
-    /// `intersect_packet` against `intersect` ray by ray, bit for bit;
-    /// returns the number of hits.
-    /// Both packet queries against their single-ray twins, bit for bit:
-    /// the lean hits must also make the same records.
+    /// Both packet queries (and the AVX2-capped one) against their
+    /// single-ray twins, bit for bit: the lean hits must also make the same
+    /// records. Returns the number of hits.
     fn agree(w: &World, rays: &[Ray], t_max: f32) -> usize {
         let mut out = vec![None; rays.len()];
         w.intersect_packet(rays, t_max, &mut out);
         let mut lean = vec![None; rays.len()];
         w.closest_hit_packet(rays, t_max, &mut lean);
+        // The renderer's query, held to AVX2 where the CPU has AVX-512.
+        let mut capped = vec![None; rays.len()];
+        w.intersect_packet_with(PacketSimd::Avx2, rays, t_max, &mut capped);
         let mut hits = 0;
-        for ((r, got), lean) in rays.iter().zip(&out).zip(&lean) {
+        for (((r, got), lean), capped) in rays.iter().zip(&out).zip(&lean).zip(&capped) {
             let want = w.intersect(r, t_max);
             assert_eq!(*got, want, "{r:?}");
+            assert_eq!(*capped, want, "AVX2 at most: {r:?}");
             assert_eq!(got.map(|h| h.t.to_bits()), want.map(|h| h.t.to_bits()));
             let single = w.closest_hit(r, t_max);
             assert_eq!(

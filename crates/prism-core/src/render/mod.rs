@@ -32,7 +32,7 @@ pub use options::RenderOptions;
 pub use stats::RayStats;
 
 use crate::diagnostics::Diagnostic;
-use crate::geometry::World;
+use crate::geometry::{PacketSimd, World};
 use crate::scene::{Color, Scene};
 use camera::render_error;
 use glam::Vec2;
@@ -220,7 +220,8 @@ impl TileJob<'_> {
                 rays.push(self.rays.ray(x, y, stratified(k, samples, rng)));
             }
             stats.camera += pixels.len() as u64;
-            self.world.intersect_packet(&rays, f32::INFINITY, &mut hits);
+            // AVX2 packets even where the CPU has AVX-512: see `PacketSimd`.
+            (self.world).intersect_packet_with(PacketSimd::Avx2, &rays, f32::INFINITY, &mut hits);
             for ((ray, hit), (rng, sum)) in
                 rays.iter().zip(&hits).zip(rngs.iter_mut().zip(&mut sums))
             {
