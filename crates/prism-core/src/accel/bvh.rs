@@ -379,7 +379,7 @@ pub(super) type StackSlots<T> = [MaybeUninit<T>; STACK];
 
 /// The uninitialised slots a `Stack` borrows.
 #[inline(always)]
-pub(super) fn stack_slots<T: Copy>() -> StackSlots<T> {
+pub(super) fn stack_slots<T>() -> StackSlots<T> {
     [const { MaybeUninit::uninit() }; STACK]
 }
 

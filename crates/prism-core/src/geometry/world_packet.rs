@@ -105,8 +105,8 @@ pub enum PacketSimd {
     Widest,
     /// AVX2 at most. In whole renders, where camera packets are a small
     /// part of the work between single rays and shading, the AVX-512
-    /// kernels measured slower: the SPD scenes' wall at 512² 0.91-0.95× with
-    /// these (median of pairs), the meshes within a few per cent either way
+    /// kernels measured slower: the SPD scenes' wall at 512² 0.94-0.96× with
+    /// these (median of pairs), the meshes unchanged within the noise
     /// (BENCHMARKS.md, session 10).
     Avx2,
 }
