@@ -12,7 +12,6 @@
  *   for r in $(seq 12); do for m in 0 1 2; do taskset -c 1 /tmp/avx512_clock $m; done; done
  *
  * Needs a CPU with AVX-512F for mode 2. */
-#include <immintrin.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,21 +32,19 @@ static uint64_t scalar(uint64_t x, long n) {
     return x;
 }
 
-__attribute__((target("avx2,fma"))) static float burst256(float s, int n) {
-    __m256 a = _mm256_set1_ps(s), b = _mm256_set1_ps(0.5f), c = _mm256_set1_ps(0.5f);
-    for (int i = 0; i < n; i++) a = _mm256_fmadd_ps(a, b, c);
-    float o[8];
-    _mm256_storeu_ps(o, a);
-    return o[3];
-}
+/* `n` dependent multiply-adds on `lanes` floats at once, compiled for
+ * `isa` (GCC contracts `a * b + c` into one fused instruction). */
+#define BURST(name, isa, lanes)                                          \
+    __attribute__((target(isa))) static float name(float s, int n) {     \
+        typedef float v __attribute__((vector_size(4 * (lanes))));       \
+        v a = {0}, half = {0};                                           \
+        for (int k = 0; k < (lanes); k++) a[k] = s, half[k] = 0.5f;      \
+        for (int i = 0; i < n; i++) a = a * half + half;                 \
+        return a[3];                                                     \
+    }
 
-__attribute__((target("avx512f"))) static float burst512(float s, int n) {
-    __m512 a = _mm512_set1_ps(s), b = _mm512_set1_ps(0.5f), c = _mm512_set1_ps(0.5f);
-    for (int i = 0; i < n; i++) a = _mm512_fmadd_ps(a, b, c);
-    float o[16];
-    _mm512_storeu_ps(o, a);
-    return o[3];
-}
+BURST(burst256, "avx2,fma", 8)
+BURST(burst512, "avx512f", 16)
 
 int main(int argc, char **argv) {
     if (argc != 2 || argv[1][0] < '0' || argv[1][0] > '2') {
