@@ -13,6 +13,10 @@ Embree's `rtcIntersect16` with the coherent context on the same tiles.
 
 usage: bench/rays.py [--meshes ico80k ico1m soup100k] [--threads 1 2]
                      [--rounds 5] [--width 1920 --height 1080]
+                     [--embree-config isa=avx2]
+--embree-config appends to the configuration Embree's device is created with
+(through the preloaded bench/embree_config.c; `isa=avx2` keeps Embree off its
+AVX-512 kernels, as prism's single rays are).
 Needs: libembree-dev, gcc, numpy + trimesh (for gen_meshes.py), cargo.
 """
 import argparse
@@ -30,6 +34,7 @@ sys.path.insert(0, PEERS)
 import common  # noqa: E402  (the peers' scene table: mesh, camera)
 
 EMBREE_BIN = "/tmp/embree3_rays"
+CONFIG_SHIM = "/tmp/embree_config.so"
 PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
 # prism's sets and the Embree figure each is paired with: `primary` and
 # `incoherent` time `World::closest_hit` (distance, primitive, barycentrics:
@@ -40,6 +45,11 @@ PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
 PRISM_SETS = {"primary": "primary", "incoherent": "incoherent", "primary_full": "primary",
               "incoherent_full": "incoherent", "primary_packets": "packets",
               "primary_packets_full": "packets"}
+
+
+def build_config_shim():
+    src = os.path.join(HERE, "embree_config.c")
+    subprocess.run(["gcc", "-O2", "-Wall", "-shared", "-fPIC", src, "-o", CONFIG_SHIM, "-ldl"], check=True)
 
 
 def build():
@@ -62,9 +72,10 @@ def pin(threads):
     return ["taskset", "-c", "0"] if threads == 1 else []
 
 
-def run_embree(sc, w, h, t):
+def run_embree(sc, w, h, t, config):
+    env = dict(os.environ, LD_PRELOAD=CONFIG_SHIM, EMBREE_EXTRA_CONFIG=config) if config else None
     out = subprocess.run(pin(t) + [EMBREE_BIN, sc["path"], str(w), str(h), str(t), "1", *camera_args(sc)],
-                         capture_output=True, text=True, check=True).stdout
+                         capture_output=True, text=True, check=True, env=env).stdout
     j = json.loads(next(l[5:] for l in out.splitlines() if l.startswith("JSON ")))
     return {
         "build": j["build"]["median"],
@@ -90,8 +101,13 @@ def main():
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1080)
+    ap.add_argument("--embree-config", default="",
+                    help="appended to Embree's device configuration, e.g. isa=avx2")
     a = ap.parse_args()
     build()
+    if a.embree_config:
+        build_config_shim()
+        print(f"Embree device configuration: threads=T,{a.embree_config}\n")
     print(f"| mesh | threads | rays | prism Mrays/s | Embree Mrays/s (rtcIntersect1; 16c for packets) | ratio (median of pairs) | hits prism / Embree | tsum prism / Embree |")
     print("|---|---|---|---|---|---|---|---|")
     builds = []
@@ -100,7 +116,7 @@ def main():
         for t in a.threads:
             pairs = []
             for _ in range(a.rounds):
-                pairs.append((run_embree(sc, a.width, a.height, t), run_prism(sc, a.width, a.height, t)))
+                pairs.append((run_embree(sc, a.width, a.height, t, a.embree_config), run_prism(sc, a.width, a.height, t)))
             for kind in ("primary", "incoherent", "primary_full", "incoherent_full"):
                 peer = PRISM_SETS[kind]
                 ratio = statistics.median(p[kind]["mrays"] / e[peer]["mrays"] for e, p in pairs)
