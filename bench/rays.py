@@ -5,8 +5,11 @@ Casts the ray sets of ../shared/peers/RAYS.md (primary and incoherent, W×H
 rays each) on the peer meshes (../shared/peers/gen_meshes.py writes them to
 /tmp/peer-meshes), alternating one Embree process and one prism process per
 round so the machine's noise hits both alike, and prints the median of the
-paired ratios prism/Embree (Mrays/s, build time) and checks that hit counts
-and hit-distance sums agree. Coherent camera rays: prism's 16-ray packets
+paired ratios prism/Embree (Mrays/s, build time), the ratio of each side's
+fastest round (a burst of other load only ever slows a run, so each side's
+fastest is its least disturbed one, and their ratio does not move with a burst
+that hit one side of a pair), and checks that hit counts and hit-distance sums
+agree. Coherent camera rays: prism's 16-ray packets
 over 4x4 pixel tiles (`primary_packets`, `World::closest_hit_packet`; and
 `primary_packets_full`, `World::intersect_packet`, with hit records) against
 Embree's `rtcIntersect16` with the coherent context on the same tiles.
@@ -108,8 +111,8 @@ def main():
     if a.embree_config:
         build_config_shim()
         print(f"Embree device configuration: threads=T,{a.embree_config}\n")
-    print(f"| mesh | threads | rays | prism Mrays/s | Embree Mrays/s (rtcIntersect1; 16c for packets) | ratio (median of pairs) | hits prism / Embree | tsum prism / Embree |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(f"| mesh | threads | rays | prism Mrays/s | Embree Mrays/s (rtcIntersect1; 16c for packets) | ratio (median of pairs) | fastest / fastest | hits prism / Embree | tsum prism / Embree |")
+    print("|---|---|---|---|---|---|---|---|---|")
     builds = []
     for m in a.meshes:
         sc = common.scene(m)
@@ -120,33 +123,36 @@ def main():
             for kind in ("primary", "incoherent", "primary_full", "incoherent_full"):
                 peer = PRISM_SETS[kind]
                 ratio = statistics.median(p[kind]["mrays"] / e[peer]["mrays"] for e, p in pairs)
+                best = max(p[kind]["mrays"] for _, p in pairs) / max(e[peer]["mrays"] for e, _ in pairs)
                 pm = statistics.median(p[kind]["mrays"] for _, p in pairs)
                 em = statistics.median(e[peer]["mrays"] for e, _ in pairs)
                 e, p = pairs[-1]
                 label = kind.replace("_full", ", with hit record")
-                print(f"| {m} | {t} | {label} | {pm:.2f} | {em:.2f} | {ratio:.2f} | "
+                print(f"| {m} | {t} | {label} | {pm:.2f} | {em:.2f} | {ratio:.2f} | {best:.2f} | "
                       f"{p[kind]['hits']} / {e[peer]['hits']} | {p[kind]['tsum']:.1f} / {e[peer]['tsum']:.1f} |")
             # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
             # (World::intersect_packet) against Embree's rtcIntersect16 with the
             # coherent context on the same tiles, and against prism's single rays.
             for pp in ("primary_packets", "primary_packets_full"):
                 pk = statistics.median(p[pp]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
+                pkb = max(p[pp]["mrays"] for _, p in pairs) / max(e["packets"]["mrays"] for e, _ in pairs)
                 pkm = statistics.median(p[pp]["mrays"] for _, p in pairs)
                 ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
                 e, p = pairs[-1]
                 label = "primary packets" + (", with hit records" if pp.endswith("_full") else "")
-                print(f"| {m} | {t} | {label} vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | "
+                print(f"| {m} | {t} | {label} vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | {pkb:.2f} | "
                       f"{p[pp]['hits']} / {e['packets']['hits']} | {p[pp]['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
             gain = statistics.median(p["primary_packets"]["mrays"] / p["primary"]["mrays"] for _, p in pairs)
-            print(f"| {m} | {t} | prism packets / prism single rays (lean) | | | {gain:.2f} | | |")
+            print(f"| {m} | {t} | prism packets / prism single rays (lean) | | | {gain:.2f} | | | |")
             builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
                            statistics.median(e["build"] for e, _ in pairs),
-                           statistics.median(p["build"] / e["build"] for e, p in pairs)))
+                           statistics.median(p["build"] / e["build"] for e, p in pairs),
+                           min(p["build"] for _, p in pairs) / min(e["build"] for e, _ in pairs)))
     print()
-    print("| mesh | threads | prism build s | Embree build s | ratio |")
-    print("|---|---|---|---|---|")
-    for m, t, pb, eb, r in builds:
-        print(f"| {m} | {t} | {pb:.3f} | {eb:.3f} | {r:.2f} |")
+    print("| mesh | threads | prism build s | Embree build s | ratio (median of pairs) | fastest / fastest |")
+    print("|---|---|---|---|---|---|")
+    for m, t, pb, eb, r, b in builds:
+        print(f"| {m} | {t} | {pb:.3f} | {eb:.3f} | {r:.2f} | {b:.2f} |")
 
 
 if __name__ == "__main__":
