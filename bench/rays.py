@@ -48,6 +48,10 @@ PRISM_BIN = os.path.join(ROOT, "target", "release", "prism-raycast")
 PRISM_SETS = {"primary": "primary", "incoherent": "incoherent", "primary_full": "primary",
               "incoherent_full": "incoherent", "primary_packets": "packets",
               "primary_packets_full": "packets"}
+LABELS = {"primary": "primary", "incoherent": "incoherent",
+          "primary_full": "primary, with hit record", "incoherent_full": "incoherent, with hit record",
+          "primary_packets": "primary packets vs rtcIntersect16 coherent",
+          "primary_packets_full": "primary packets, with hit records vs rtcIntersect16 coherent"}
 
 
 def build_config_shim():
@@ -120,28 +124,17 @@ def main():
             pairs = []
             for _ in range(a.rounds):
                 pairs.append((run_embree(sc, a.width, a.height, t, a.embree_config), run_prism(sc, a.width, a.height, t)))
-            for kind in ("primary", "incoherent", "primary_full", "incoherent_full"):
-                peer = PRISM_SETS[kind]
+            # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
+            # against Embree's rtcIntersect16 with the coherent context on the
+            # same tiles (the last two sets), and against prism's single rays.
+            for kind, peer in PRISM_SETS.items():
                 ratio = statistics.median(p[kind]["mrays"] / e[peer]["mrays"] for e, p in pairs)
                 best = max(p[kind]["mrays"] for _, p in pairs) / max(e[peer]["mrays"] for e, _ in pairs)
                 pm = statistics.median(p[kind]["mrays"] for _, p in pairs)
                 em = statistics.median(e[peer]["mrays"] for e, _ in pairs)
                 e, p = pairs[-1]
-                label = kind.replace("_full", ", with hit record")
-                print(f"| {m} | {t} | {label} | {pm:.2f} | {em:.2f} | {ratio:.2f} | {best:.2f} | "
+                print(f"| {m} | {t} | {LABELS[kind]} | {pm:.2f} | {em:.2f} | {ratio:.2f} | {best:.2f} | "
                       f"{p[kind]['hits']} / {e[peer]['hits']} | {p[kind]['tsum']:.1f} / {e[peer]['tsum']:.1f} |")
-            # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
-            # (World::intersect_packet) against Embree's rtcIntersect16 with the
-            # coherent context on the same tiles, and against prism's single rays.
-            for pp in ("primary_packets", "primary_packets_full"):
-                pk = statistics.median(p[pp]["mrays"] / e["packets"]["mrays"] for e, p in pairs)
-                pkb = max(p[pp]["mrays"] for _, p in pairs) / max(e["packets"]["mrays"] for e, _ in pairs)
-                pkm = statistics.median(p[pp]["mrays"] for _, p in pairs)
-                ekm = statistics.median(e["packets"]["mrays"] for e, _ in pairs)
-                e, p = pairs[-1]
-                label = "primary packets" + (", with hit records" if pp.endswith("_full") else "")
-                print(f"| {m} | {t} | {label} vs rtcIntersect16 coherent | {pkm:.2f} | {ekm:.2f} | {pk:.2f} | {pkb:.2f} | "
-                      f"{p[pp]['hits']} / {e['packets']['hits']} | {p[pp]['tsum']:.1f} / {e['packets']['tsum']:.1f} |")
             gain = statistics.median(p["primary_packets"]["mrays"] / p["primary"]["mrays"] for _, p in pairs)
             print(f"| {m} | {t} | prism packets / prism single rays (lean) | | | {gain:.2f} | | | |")
             builds.append((m, t, statistics.median(p["build"] for _, p in pairs),
