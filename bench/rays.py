@@ -124,9 +124,9 @@ def main():
             pairs = []
             for _ in range(a.rounds):
                 pairs.append((run_embree(sc, a.width, a.height, t, a.embree_config), run_prism(sc, a.width, a.height, t)))
-            # Coherent camera rays: prism's 16-ray packets over 4x4 pixel tiles
-            # against Embree's rtcIntersect16 with the coherent context on the
-            # same tiles (the last two sets), and against prism's single rays.
+            # Each prism set against its Embree figure (the packet sets against
+            # rtcIntersect16 with the coherent context on the same 4x4 tiles),
+            # then prism's packets against its own single rays.
             for kind, peer in PRISM_SETS.items():
                 ratio = statistics.median(p[kind]["mrays"] / e[peer]["mrays"] for e, p in pairs)
                 best = max(p[kind]["mrays"] for _, p in pairs) / max(e[peer]["mrays"] for e, _ in pairs)

@@ -28,6 +28,7 @@ import common  # noqa: E402  (write_ply)
 
 PRISM = os.path.join(ROOT, "target", "release", "prism")
 OUT = "/tmp/prism-scaling"
+WIDTH, HEIGHT = 640, 480
 
 
 def icosphere(level):
@@ -67,14 +68,15 @@ UV_RINGS, UV_SEGMENTS = 1620, 3240
 def mesh(level):
     """An icosphere of `level` subdivisions, or for `level` None the
     latitude-longitude sphere; returns (path, triangles)."""
-    name = f"ico{level}" if level is not None else f"uv{UV_RINGS}x{UV_SEGMENTS}"
-    path = os.path.join(OUT, f"{name}.ply")
     if level is None:
-        tris = 2 * UV_SEGMENTS * (UV_RINGS - 1)
+        name, tris = f"uv{UV_RINGS}x{UV_SEGMENTS}", 2 * UV_SEGMENTS * (UV_RINGS - 1)
+        make = lambda: uv_sphere(UV_RINGS, UV_SEGMENTS)  # noqa: E731
     else:
-        tris = 20 * 4 ** level
+        name, tris = f"ico{level}", 20 * 4 ** level
+        make = lambda: icosphere(level)  # noqa: E731
+    path = os.path.join(OUT, f"{name}.ply")
     if not os.path.exists(path):
-        v, f = icosphere(level) if level is not None else uv_sphere(UV_RINGS, UV_SEGMENTS)
+        v, f = make()
         assert len(f) == tris
         common.write_ply(path, v, f)
     return path, tris
@@ -86,8 +88,8 @@ def render_seconds(path, runs):
     disturbed one; the median is kept beside it."""
     times = []
     for _ in range(runs):
-        r = subprocess.run([PRISM, "render", path, "-o", os.path.join(OUT, "out.png"), "--width", "640",
-                            "--height", "480", "--camera", "0,0,2.5,0,0,0,0,1,0,25", "--light", "point,2,3,4",
+        r = subprocess.run([PRISM, "render", path, "-o", os.path.join(OUT, "out.png"), "--width", str(WIDTH),
+                            "--height", str(HEIGHT), "--camera", "0,0,2.5,0,0,0,0,1,0,25", "--light", "point,2,3,4",
                             "--threads", "2"], capture_output=True, text=True, check=True)
         times.append(float(re.search(r"render ([0-9.]+) s", r.stderr).group(1)))
     return min(times), statistics.median(times)
@@ -108,7 +110,7 @@ def main():
         cases.append(None)
     print("| triangles | render s, fastest | render s, median | ns per pixel, fastest | ns per pixel, median |")
     print("|---|---|---|---|---|")
-    per_pixel = 1e9 / (640 * 480)
+    per_pixel = 1e9 / (WIDTH * HEIGHT)
     for lv in cases:
         path, tris = mesh(lv)
         fastest, median = render_seconds(path, a.runs)
@@ -127,7 +129,7 @@ def main():
     ax.plot(x, np.polyval(k, x), "--", alpha=0.6, label=f"fit: {k[0]:.0f} ns per decade + {k[1]:.0f} ns")
     ax.set_xlabel("log10(triangles)")
     ax.set_ylabel("ns per pixel (camera + shadow rays)")
-    ax.set_title("Spheres of 1k–10M triangles, 640×480, 1 point light, 2 threads")
+    ax.set_title(f"Spheres of 1k–10M triangles, {WIDTH}×{HEIGHT}, 1 point light, 2 threads")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend()
