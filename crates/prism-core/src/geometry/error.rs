@@ -10,7 +10,7 @@
 use glam::{DVec3, Vec3};
 
 /// Unit roundoff of f32 (half an ulp of 1).
-const UNIT_ROUNDOFF: f32 = f32::EPSILON * 0.5;
+pub const UNIT_ROUNDOFF: f32 = f32::EPSILON * 0.5;
 
 /// pbrt's γ(n) = n·u / (1 - n·u): bounds the relative error of `n` f32
 /// operations.
@@ -41,6 +41,42 @@ pub fn next_down(x: f32) -> f32 {
 pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
     let rounding = (p.x.abs() + p.y.abs() + p.z.abs()) * (f32::EPSILON as f64) * 2.0;
     (rounding + size * 1e-11) as f32
+}
+
+/// How far from the plane of the stored triangle `[v1, e1, e2]` a ray origin
+/// must lie for the Möller–Trumbore test (`triangle::intersect_edges`, and
+/// the SIMD kernels, which perform the same IEEE operations) to see the
+/// plane behind a ray that leaves it: `s_abs` bounds `|o - v1|` per axis.
+///
+/// The test's distance is `t = N / det` with `N = e2 · ((o - v1) × e1)`,
+/// exactly `(o - v1) · (e1 × e2)`: `|e1 × e2|` times the origin's signed
+/// distance from the plane. Computed in f32 (one subtraction for `o - v1`,
+/// two products and a difference per cross component, three products and
+/// two sums for the dot), `N` is off by at most `γ(6)·T`, where `T =
+/// |s| · (|e1| ⊗ |e2|)` is the triple product of the absolute values
+/// (`⊗`: the cross product with both terms added). Once the distance
+/// exceeds `γ(6)·T / |e1 × e2|`, `N` has its true sign and a ray leaving
+/// the plane gets `t < 0`. The bound grows with `|o - v1|`, not with the hit
+/// point's size: a point near the origin on a large triangle whose first
+/// corner lies far away needs far more than the point's own rounding error
+/// (the speckled floor of the course's `7.reflect.ray`). Evaluated in f64
+/// (no overflow or underflow for f32 inputs) with two operations to spare.
+pub fn plane_clearance(s_abs: Vec3, e1: Vec3, e2: Vec3) -> f32 {
+    let (a, b) = (e1.abs().as_dvec3(), e2.abs().as_dvec3());
+    let abs_cross = DVec3::new(
+        a.y * b.z + a.z * b.y,
+        a.z * b.x + a.x * b.z,
+        a.x * b.y + a.y * b.x,
+    );
+    let area = e1.as_dvec3().cross(e2.as_dvec3()).length();
+    let bound = gamma(8) as f64 * s_abs.as_dvec3().dot(abs_cross) / area;
+    if bound.is_finite() {
+        bound as f32
+    } else {
+        // Zero area in f64: the readers drop such triangles (SPEC 2), and
+        // for any left the test's `det` is zero up to rounding.
+        0.0
+    }
 }
 
 /// `p` moved by `error` along `n` to the side of `dir`, each component then

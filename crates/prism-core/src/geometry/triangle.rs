@@ -5,7 +5,7 @@
 //! Möller–Trumbore test, which accepts exactly the barycentric set
 //! `α ≥ 0, β ≥ 0, α + β ≤ 1` of the SPEC (up to rounding).
 
-use super::error::gamma;
+use super::error::{gamma, plane_clearance, UNIT_ROUNDOFF};
 use super::{Aabb, SurfaceHit, NO_SHAPE};
 use crate::accel::pages::huge_page_vec;
 use crate::accel::simd::{Triangles8, LANES};
@@ -288,6 +288,32 @@ impl PackedTriangles {
             + self.objects.capacity() * 4
     }
 
+    /// How far along `ng` a ray leaving the point `p` (off the true
+    /// surface by at most `err` per axis) must start so that no query sees
+    /// this triangle again: `p`'s own error (pbrt-v4 6.8.4), the distance
+    /// between the corners' plane and the plane of the stored edges (each
+    /// edge rounded once), and the clearance the intersection test itself
+    /// needs at that distance from the first corner (`plane_clearance`).
+    /// The clearance is taken for the corner farthest from `p`, so the
+    /// offset is the same whichever corner a file lists first; it grows
+    /// with the ray's own distance from `p` by the last factor.
+    #[inline(always)]
+    fn spawn_error(
+        &self,
+        p: Vec3,
+        err: Vec3,
+        [v1, v2, v3]: [Vec3; 3],
+        [e1, e2]: [Vec3; 2],
+        w: [f32; 3],
+        ng: Vec3,
+    ) -> f32 {
+        let edges = UNIT_ROUNDOFF * (w[1].abs() * e1.abs() + w[2].abs() * e2.abs());
+        let reach = (p - v1).abs().max((p - v2).abs()).max((p - v3).abs());
+        let s_abs = (1.0 + gamma(1)) * reach + err;
+        let base = ng.abs().dot(err + edges) + plane_clearance(s_abs, e1, e2);
+        base * (1.0 + plane_clearance(ng.abs(), e1, e2))
+    }
+
     /// The full hit record. The point is the barycentric combination of the
     /// vertices (not `o + t·d`), so its error bound (pbrt-v4 6.8.4) depends
     /// on the triangle's coordinates only, not on how far the ray came.
@@ -301,6 +327,7 @@ impl PackedTriangles {
         let err = gamma(7) * abs_sum;
         // `e1`, `e2` are `v2 - v1`, `v3 - v1` as computed in f32.
         let ng = e1.cross(e2).normalize_or(Vec3::Z);
+        let p_error = self.spawn_error(p, err, [v1, v2, v3], [e1, e2], w, ng);
         let idx = self.indices.get(tri).copied().unwrap_or_default();
         let ns = if self.normals.is_empty() {
             ng
@@ -330,7 +357,7 @@ impl PackedTriangles {
             material: self.materials[tri],
             object: self.objects[tri],
             closed: false,
-            p_error: ng.abs().dot(err),
+            p_error,
             shape: NO_SHAPE,
         }
     }

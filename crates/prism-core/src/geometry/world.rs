@@ -1203,6 +1203,10 @@ impl Visitor for OnShapes<'_, '_> {
 mod leaving_tests;
 
 #[cfg(test)]
+#[path = "world_acne_tests.rs"]
+mod acne_tests;
+
+#[cfg(test)]
 mod prepare_tests {
     use super::*;
     use crate::geometry::world_tests::{scene_with, sphere};
