@@ -1,7 +1,7 @@
 /* Does running 512-bit instructions slow the scalar code between them?
  *
  * The renderer's camera packets measured faster on AVX2 than on AVX-512
- * inside whole renders (BENCHMARKS.md, session 10). This probe times a
+ * inside whole renders (BENCHMARKS.md, "AVX-512 and the renderer's camera packets"). This probe times a
  * scalar integer loop (no vector instructions) run in chunks of 20,000
  * iterations, each chunk after a burst of 200 fused multiply-adds: none
  * (mode 0), 256-bit AVX2 (mode 1) or 512-bit AVX-512 (mode 2). Only the

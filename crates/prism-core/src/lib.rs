@@ -1,7 +1,7 @@
 //! prism-core: the scene model, the scene-file readers, geometry, acceleration
 //! structures and the Whitted-style renderer behind the `prism` command.
 //!
-//! The rendering contract is `shared/SPEC.md`; module docs cite its sections.
+//! The rendering contract is `docs/spec.md`; module docs cite its sections as "SPEC n".
 
 pub mod accel;
 pub mod diagnostics;

@@ -107,7 +107,7 @@ pub enum PacketSimd {
     /// part of the work between single rays and shading, the AVX-512
     /// kernels measured slower: the SPD scenes' wall at 512² 0.94-0.96× with
     /// these (median of pairs), the meshes unchanged within the noise
-    /// (BENCHMARKS.md, session 10). On that machine, an Intel Xeon (model
+    /// (BENCHMARKS.md, "AVX-512 and the renderer's camera packets"). On that machine, an Intel Xeon (model
     /// 167), 512-bit instructions slow the scalar code between them by
     /// about 4-7 % (`bench/avx512_clock.c`); a CPU where they do not may
     /// render faster with `Widest`.

@@ -1,5 +1,5 @@
 //! Input kind from the content, not the extension (SPEC section 6,
-//! ray-format.md section 0).
+//! docs/formats.md section 0).
 
 use crate::scene::Format;
 use std::path::Path;
@@ -113,7 +113,7 @@ fn ray_hint(hint: Option<Format>) -> Format {
     }
 }
 
-/// Rules 2-4 of ray-format.md section 0, with the light arity weighed
+/// Rules 2-4 of docs/formats.md section 0, with the light arity weighed
 /// before `//` (an a2 notes file with `//` lines and 9-number point lights
 /// is a2), and materials without counts read as c: a2 and a1 need
 /// `#material_num` before any material, c has no counts.

@@ -1,4 +1,4 @@
-//! Key-frame files (`.key`): ray-format.md section 8.
+//! Key-frame files (`.key`): docs/formats.md section 8.
 //!
 //! ```text
 //! #DOFS n  name_1 ... name_n
@@ -150,7 +150,7 @@ fn matrices(
                 )
             })?;
         }
-        // Column by column, unlike `#group_begin` (ray-format.md 8).
+        // Column by column, unlike `#group_begin` (docs/formats.md 8).
         out.push(DMat4::from_cols_array(&m));
     }
     Ok(out)

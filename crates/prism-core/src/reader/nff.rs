@@ -1,5 +1,5 @@
 //! NFF, Eric Haines' Neutral File Format as the SPD generators write it
-//! (docs/nff-format.md), mapped to the scene model as SPEC section 3 says.
+//! (docs/formats.md section 13), mapped to the scene model as SPEC section 3 says.
 //!
 //! The file is read as a token stream: SPD writes `c` on one line, NFF.TXT on
 //! three, and both must work.
@@ -145,7 +145,7 @@ impl<'a> NffReader<'a> {
                 "angle" => angle = Some(self.lex.number("the `angle` in degrees")?),
                 "hither" => {
                     // Near plane for hidden-surface programs; a ray tracer
-                    // ignores it (nff-format.md 2).
+                    // ignores it (docs/formats.md 13.2).
                     self.lex.number("the `hither` distance")?;
                 }
                 _ => self.part.resolution = Some(self.resolution()?),

@@ -1,5 +1,5 @@
 //! `.ray` dialects a1 (Princeton COS426) and a2 (Kazhdan JHU/UVA):
-//! ray-format.md sections 3 and 4.
+//! docs/formats.md sections 3 and 4.
 //!
 //! One pass over the tokens with an explicit stack of open groups: the
 //! course `dog.ray` nests 1734 groups, which recursion would turn into a
@@ -15,7 +15,7 @@
 //! * A `#material` whose arity belongs to the other dialect is an error that
 //!   names both layouts; the file is never reinterpreted.
 //! * A second `#camera`, `#background` or `#ambient` is read and ignored
-//!   with a warning: the first one wins (ray-format.md 3.2).
+//!   with a warning: the first one wins (docs/formats.md 3.2).
 //! * An include, texture or key file found neither next to the including
 //!   file, nor next to the top-level file, nor in the working directory is
 //!   looked up in up to four parent folders, with a warning: a2 files name
@@ -1095,7 +1095,7 @@ impl<'t, 'c> Reader<'t, 'c> {
     fn group_begin(&mut self, tok: Token<'t>) -> Result<(), Diagnostic> {
         self.shape_started(tok);
         let m = Args::new(tok, MATRIX_LAYOUT).numbers::<16>(&mut self.lex)?;
-        // Written row by row, for column vectors (ray-format.md 3.4).
+        // Written row by row, for column vectors (docs/formats.md 3.4).
         let transform = Transform::Static(DMat4::from_cols_array(&m).transpose());
         self.groups
             .push(Frame::new(FrameKind::Group, transform, tok.span));
@@ -1241,7 +1241,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             ("#shape_sphere", _) => "m  cx cy cz  r",
             ("#shape_box", _) => "m  cx cy cz  lx ly lz",
             // The a1 skeleton reads the cone's height before its radius
-            // (ray-format.md 4, 10.8).
+            // (docs/formats.md 4, 10.8).
             ("#shape_cone", Dialect::A1) => "m  cx cy cz  h  r",
             _ => "m  cx cy cz  r  h",
         };

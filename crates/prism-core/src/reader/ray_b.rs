@@ -1,4 +1,4 @@
-//! `.ray` dialect b (the Princeton COS426 "R3" parser): ray-format.md
+//! `.ray` dialect b (the Princeton COS426 "R3" parser): docs/formats.md
 //! section 5. No counts, material index first on every shape, cylinders and
 //! cones on an arbitrary axis with a half height.
 //!

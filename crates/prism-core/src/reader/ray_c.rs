@@ -1,5 +1,5 @@
 //! `.ray` dialect c (Kazhdan modern, JHU 601.457 c.2018-2025):
-//! ray-format.md section 6.
+//! docs/formats.md section 6.
 //!
 //! A file has three parts, read in order: the global part (camera, lights,
 //! shader), the local part (textures, materials, vertices, included ray
@@ -614,7 +614,7 @@ impl<'a> Reader<'a> {
                 let radius = self.lex.number(&format!("the {what} radius"))?;
                 let height = self.lex.number(&format!("the {what} height"))?;
                 // Axis +y through the centre, full height, capped; the cone's
-                // apex is at the top (ray-format.md 6.2, SPEC 2).
+                // apex is at the top (docs/formats.md 6.2, SPEC 2).
                 let half = DVec3::new(0.0, height / 2.0, 0.0);
                 let cone = name == "shape_cone";
                 let shape =
@@ -655,7 +655,7 @@ impl<'a> Reader<'a> {
             "static_affine" => {
                 let start = self.next_start();
                 let m = self.lex.numbers::<16>("the 16 numbers of #static_affine")?;
-                // Written column by column (ray-format.md 6.2).
+                // Written column by column (docs/formats.md 6.2).
                 let matrix = DMat4::from_cols_array(&m);
                 if matrix.determinant() == 0.0 {
                     let span = self.lex.span(start, self.lex.offset());

@@ -1,5 +1,5 @@
 //! `.ray` dialect d: Harvey Mudd CS155, `#version HMCCS155FALL2002` and
-//! `#version HMCCS155FALL2005` (ray-format.md section 7, SPEC sections 1-3, 6).
+//! `#version HMCCS155FALL2005` (docs/formats.md section 7, SPEC sections 1-3, 6).
 //!
 //! What the file says is read as the course skeleton reads it; what the
 //! skeleton does silently becomes a warning:

@@ -1,7 +1,7 @@
 use glam::DMat4;
 
 /// A key-frame file (`.key`): `frames` matrices for each of the named
-/// degrees of freedom, looping over `duration` seconds (ray-format.md 8).
+/// degrees of freedom, looping over `duration` seconds (docs/formats.md 8).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
     pub parameters: Vec<String>,

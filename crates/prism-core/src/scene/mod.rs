@@ -36,7 +36,7 @@ pub type MeshId = u32;
 pub type SubsceneId = u32;
 pub type AnimationId = u32;
 
-/// What kind of file a scene came from (SPEC section 6, ray-format.md section 0).
+/// What kind of file a scene came from (SPEC section 6, docs/formats.md section 0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Format {
     RayA1,
