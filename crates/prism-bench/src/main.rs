@@ -20,7 +20,8 @@ use prism_bench::{
 };
 use prism_core::accel::PACKET;
 use prism_core::geometry::{Hit, Ray, SurfaceHit, World};
-use prism_core::reader::{load, LoadOptions};
+use prism_core::pipeline::SceneInput;
+use prism_core::reader::LoadOptions;
 
 fn main() {
     let args = match parse_args() {
@@ -30,7 +31,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let loaded = load(&args.mesh, &LoadOptions::default());
+    let loaded = SceneInput::path(&args.mesh).load(&LoadOptions::default());
     let scene = match loaded.result {
         Ok(s) => s,
         Err(e) => {
@@ -102,6 +103,9 @@ fn main() {
             cast: &packets_full,
         },
     ];
+    // The timed build is the world alone, the counterpart of Embree's
+    // scene commit (the pipeline's `Prepared` would time a copy of the
+    // scene with it).
     run_sets(&args, "prism", &sets, || {
         World::build(&scene, 0.0).expect("world")
     });

@@ -94,16 +94,30 @@ impl Diagnostic {
 }
 
 /// A loaded source file. Binary files (PLY) are kept as bytes too; their
-/// diagnostics show a byte offset's line lossily.
+/// diagnostics show a byte offset's line lossily. Clones share the bytes.
+#[derive(Clone)]
 pub struct SourceFile {
     pub path: PathBuf,
     pub bytes: Arc<[u8]>,
 }
 
 /// All files read while loading one scene, so spans can be printed later.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct SourceMap {
     files: Vec<SourceFile>,
+}
+
+impl std::fmt::Debug for SourceMap {
+    /// The files' paths and sizes (their text would drown everything else).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list()
+            .entries(
+                self.files
+                    .iter()
+                    .map(|s| (s.path.display().to_string(), s.bytes.len())),
+            )
+            .finish()
+    }
 }
 
 impl SourceMap {

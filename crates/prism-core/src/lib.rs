@@ -5,7 +5,10 @@
 
 pub mod accel;
 pub mod diagnostics;
+pub mod error;
 pub mod geometry;
+pub(crate) mod kernels;
+pub mod pipeline;
 pub mod reader;
 pub mod render;
 pub mod scene;
@@ -13,4 +16,5 @@ pub mod scene;
 mod test_util;
 
 pub use diagnostics::{Diagnostic, Diagnostics, Severity, SourceMap, Span};
+pub use error::Error;
 pub use scene::Scene;

@@ -20,10 +20,10 @@ mod common;
 use common::{corpus, shared};
 
 use glam::{Vec2, Vec3};
-use prism_core::geometry::{Ray, SurfaceHit, World};
-use prism_core::reader::{load, LoadOptions};
-use prism_core::render::{self, mesh_view, CameraRays, RenderOptions};
-use prism_core::scene::{LightKind, Scene};
+use prism_core::geometry::{Ray, SurfaceHit};
+use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
+use prism_core::render::{mesh_view, CameraRays, Control, Film};
+use prism_core::scene::LightKind;
 use std::path::Path;
 
 /// Levels (of 255, brightest channel) by which a speck is darker than its
@@ -40,34 +40,45 @@ const TREE_DEPTH: u32 = 3;
 const NEAR: f32 = 1e-5;
 
 struct Frame {
-    scene: Scene,
-    world: World,
+    prepared: Prepared,
+    film: Film,
     rays: CameraRays,
     width: u32,
     height: u32,
 }
 
-/// Loads `path` and prepares its world and camera (the automatic one of
-/// SPEC 6 where the file's own is unusable); `None` for files that do not
+/// Renders `path` through the library's entry point (with the automatic
+/// camera and light of SPEC 6 where the file's own camera is unusable, as
+/// the course's include-only files have); `None` for files that do not
 /// load or render (tests/corpus.rs and tests/render_corpus.rs cover those).
 fn frame(path: &Path, width: u32, height: u32) -> Option<Frame> {
-    let mut scene = load(path, &LoadOptions::default()).result.ok()?;
-    let world = World::build(&scene, 0.0).ok()?;
-    let camera = match scene.camera {
-        Some(c) if CameraRays::new(&c, width, height).is_ok() => c,
-        _ => {
-            if scene.lights.is_empty() {
-                scene.lights.push(mesh_view::auto_light());
-            }
-            let c = mesh_view::auto_camera(world.bounds(), width as f64 / height as f64);
-            scene.camera = Some(c);
-            c
+    let input = SceneInput::path(path);
+    let settings = RenderSettings {
+        width: Some(width),
+        height: Some(height),
+        ..Default::default()
+    };
+    let mut prepared = Prepared::new(&input, &settings).ok()?;
+    let film = match prepared.render(&Control::default()) {
+        Ok(out) => out.image,
+        Err(_) => {
+            let no_lights = prepared.scene().lights.is_empty();
+            let automatic = RenderSettings {
+                camera: CameraChoice::Automatic,
+                lights: no_lights.then(|| vec![mesh_view::auto_light()]),
+                ..settings
+            };
+            prepared = Prepared::new(&input, &automatic).ok()?;
+            prepared.render(&Control::default()).ok()?.image
         }
     };
+    let world = prepared.world();
+    let camera = (prepared.scene().camera)
+        .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
     let rays = CameraRays::new(&camera, width, height).ok()?;
     Some(Frame {
-        scene,
-        world,
+        prepared,
+        film,
         rays,
         width,
         height,
@@ -84,15 +95,8 @@ struct Specks {
 }
 
 fn check(f: &Frame) -> Specks {
-    let options = RenderOptions {
-        width: f.width,
-        height: f.height,
-        ..Default::default()
-    };
-    let film = render::render(&f.scene, &f.world, &options, &|_, _| {})
-        .expect("render")
-        .image;
-    let level: Vec<u8> = film
+    let world = f.prepared.world();
+    let level: Vec<u8> = (f.film)
         .to_rgb8()
         .chunks_exact(3)
         .map(|p| p[0].max(p[1]).max(p[2]))
@@ -102,7 +106,7 @@ fn check(f: &Frame) -> Specks {
         .flat_map(|y| (0..w).map(move |x| (x, y)))
         .map(|(x, y)| {
             let ray = f.rays.ray(x as u32, y as u32, Vec2::splat(0.5));
-            (ray, f.world.intersect(&ray, f32::INFINITY))
+            (ray, world.intersect(&ray, f32::INFINITY))
         })
         .collect();
     let facing = |i: usize| {
@@ -129,7 +133,7 @@ fn check(f: &Frame) -> Specks {
             }
             if smooth && brighter >= 7 {
                 out.flagged.push((x as u32, y as u32));
-                let size = (f.world.bounds().max - f.world.bounds().min).length();
+                let size = (world.bounds().max - world.bounds().min).length();
                 let mut found = Vec::new();
                 tree(f, &hits[i].0, &centre, TREE_DEPTH, size, &mut found);
                 out.acne
@@ -155,7 +159,7 @@ fn face(n: Vec3, d: Vec3) -> Vec3 {
 fn tree(f: &Frame, ray: &Ray, at: &SurfaceHit, depth: u32, size: f32, found: &mut Vec<String>) {
     let probe = |kind: &str, dir: Vec3, t_max: f32, found: &mut Vec<String>| {
         let spawned = Ray::new(at.spawn_origin(dir), dir);
-        let again = f.world.intersect(&spawned, t_max)?;
+        let again = f.prepared.world().intersect(&spawned, t_max)?;
         // Another object this near is a contact (spheres of a sphereflake
         // touch their parent), not rounding.
         let near = (NEAR * size).min(0.01 * at.t);
@@ -168,7 +172,7 @@ fn tree(f: &Frame, ray: &Ray, at: &SurfaceHit, depth: u32, size: f32, found: &mu
         Some(again)
     };
     let ng = face(at.ng, ray.dir);
-    for light in &f.scene.lights {
+    for light in &f.prepared.scene().lights {
         let (dir, dist) = match light.kind {
             LightKind::Directional { direction } => (-direction.as_vec3(), f32::INFINITY),
             LightKind::Point { position, .. }

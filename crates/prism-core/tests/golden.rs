@@ -7,8 +7,8 @@
 mod common;
 
 use glam::{DVec3, Vec2, Vec3};
-use prism_core::geometry::World;
-use prism_core::render::{self, Aov, Film, RenderOptions};
+use prism_core::pipeline::{Prepared, RenderSettings, Rendered};
+use prism_core::render::{self, Aov, Control, Film};
 use prism_core::scene::{
     Attenuation, Camera, Color, Format, Light, LightKind, Material, Mesh, Node, Scene, Shape,
     Texture, TextureImage, Tri,
@@ -20,15 +20,16 @@ fn check(name: &str, film: &Film) {
     common::check_golden("", name, film);
 }
 
-fn render_scene(scene: &Scene, options: &RenderOptions) -> render::Rendered {
-    let world = World::build(scene, 0.0).expect("world");
-    render::render(scene, &world, options, &|_, _| {}).expect("render")
+fn render_scene(scene: &Scene, settings: &RenderSettings) -> Rendered {
+    Prepared::from_scene(scene.clone(), settings)
+        .and_then(|p| p.render(&Control::default()))
+        .expect("render")
 }
 
-fn opts(width: u32, height: u32) -> RenderOptions {
-    RenderOptions {
-        width,
-        height,
+fn opts(width: u32, height: u32) -> RenderSettings {
+    RenderSettings {
+        width: Some(width),
+        height: Some(height),
         ..Default::default()
     }
 }
@@ -176,7 +177,7 @@ fn phong_highlights_narrow_with_shininess() {
         "phong_highlights",
         &render_scene(
             &s,
-            &RenderOptions {
+            &RenderSettings {
                 depth: 0,
                 ..opts(128, 48)
             },
@@ -316,7 +317,7 @@ fn tinted_shadow_and_back_lighting() {
         "tinted_shadow_backlight",
         &render_scene(
             &s,
-            &RenderOptions {
+            &RenderSettings {
                 depth: 1,
                 ..opts(96, 72)
             },
@@ -385,7 +386,7 @@ fn sphere_light_soft_shadow() {
         DVec3::new(0.0, 0.2, 0.0),
         25.0,
     ));
-    let o = RenderOptions {
+    let o = RenderSettings {
         light_samples: 16,
         ..opts(96, 72)
     };
@@ -419,7 +420,7 @@ fn stratified_samples_smooth_an_edge() {
         "antialiased_edge",
         &render_scene(
             &s,
-            &RenderOptions {
+            &RenderSettings {
                 samples: 9,
                 ..opts(32, 24)
             },
@@ -446,11 +447,11 @@ fn normal_aov_as_png() {
     ));
     let out = render_scene(
         &s,
-        &RenderOptions {
+        &RenderSettings {
             aov: Some(Aov::Normal),
             ..opts(64, 48)
         },
     );
-    let shown = render::aov::to_displayable(&out.aov.unwrap(), Aov::Normal);
+    let shown = render::aov::to_displayable(&out.aov.unwrap().1, Aov::Normal);
     check("aov_normal", &shown);
 }

@@ -11,73 +11,52 @@
 mod common;
 
 use common::shared;
-use prism_core::geometry::World;
-use prism_core::reader::{load, load_source, LoadOptions, Loaded};
-use prism_core::render::{self, mesh_view, Film, RenderOptions};
-use prism_core::Scene;
+use glam::DVec3;
+use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
+use prism_core::reader::DiskFiles;
+use prism_core::render::{Control, Film};
+use prism_core::scene::Camera;
+use std::sync::Arc;
 
 fn check(name: &str, film: &Film) {
     common::check_golden("scenes", name, film);
 }
 
-/// The scene of a load, or a panic showing every diagnostic. `clean`
-/// demands no warnings either (the inline scenes are written to be clean).
-fn scene_of(loaded: Loaded, clean: bool) -> Scene {
-    let shown: Vec<String> = loaded
-        .all_diagnostics()
-        .into_iter()
-        .map(|d| loaded.sources.render(d))
+/// Renders `input` as `prism render` does, through the library's one entry
+/// point; a load with errors (or, when `clean`, with warnings too: the
+/// inline scenes are written to be clean) panics showing every diagnostic.
+fn render(input: SceneInput, settings: &RenderSettings, clean: bool) -> Film {
+    let prepared = Prepared::new(&input, settings).unwrap_or_else(|e| panic!("{e}"));
+    let shown: Vec<String> = (prepared.diagnostics().iter())
+        .map(|d| prepared.sources().render(d))
         .collect();
-    match loaded.result {
-        Ok(scene) if !clean || shown.is_empty() => scene,
-        _ => panic!("{}", shown.concat()),
-    }
+    assert!(!clean || shown.is_empty(), "{}", shown.concat());
+    prepared.render(&Control::default()).expect("render").image
 }
 
-/// Reads `text` as if it were the file `name` in a scratch folder.
-fn scene_from_text(name: &str, text: &str) -> Scene {
-    let path = std::env::temp_dir().join("prism-golden-scenes").join(name);
-    scene_of(
-        load_source(&path, text.as_bytes().to_vec(), &LoadOptions::default()),
-        true,
-    )
-}
-
-/// Reads a file of the shared corpus (warnings allowed: course files have
-/// known defects, listed in PROVENANCE.md).
-fn scene_from_file(relative: &str) -> Scene {
-    scene_of(
-        load(&shared().join(relative), &LoadOptions::default()),
-        false,
-    )
-}
-
-/// Renders as `prism render` does: a mesh file without lights gets the
-/// automatic light, a scene without a camera the automatic camera.
-fn render_scene(mut scene: Scene, options: &RenderOptions) -> Film {
-    if scene.format.is_mesh() && scene.lights.is_empty() {
-        scene.lights.push(mesh_view::auto_light());
-    }
-    let world = World::build(&scene, 0.0).expect("world");
-    render::render(&scene, &world, options, &|_, _| {})
-        .expect("render")
-        .image
-}
-
-fn opts(width: u32, height: u32) -> RenderOptions {
-    RenderOptions {
-        width,
-        height,
+fn opts(width: u32, height: u32) -> RenderSettings {
+    RenderSettings {
+        width: Some(width),
+        height: Some(height),
         ..Default::default()
     }
 }
 
-fn golden_text(name: &str, file: &str, text: &str, options: &RenderOptions) {
-    check(name, &render_scene(scene_from_text(file, text), options));
+/// `text` read as if it were the file `file` in a scratch folder.
+fn golden_text(name: &str, file: &str, text: &str, settings: &RenderSettings) {
+    let input = SceneInput::Text {
+        name: std::env::temp_dir().join("prism-golden-scenes").join(file),
+        text: Arc::from(text.as_bytes()),
+        files: Arc::new(DiskFiles),
+    };
+    check(name, &render(input, settings, true));
 }
 
-fn golden_file(name: &str, relative: &str, options: &RenderOptions) {
-    check(name, &render_scene(scene_from_file(relative), options));
+/// A file of the shared corpus (warnings allowed: course files have known
+/// defects, listed in PROVENANCE.md).
+fn golden_file(name: &str, relative: &str, settings: &RenderSettings) {
+    let input = SceneInput::path(shared().join(relative));
+    check(name, &render(input, settings, false));
 }
 
 // ---------------------------------------------------------------- a1 / a2
@@ -107,7 +86,7 @@ fn a2_sphere_box_cylinder_cone() {
     // Ia·Ka + Kd·(n·l = 0.728) = (0.742, 0.557, 0.278) -> (189, 142, 71)
     // (no highlight: v·R < 0), its front (52, 35) n·l = 0.485 ->
     // (140, 105, 52).
-    let options = RenderOptions {
+    let options = RenderSettings {
         depth: 0,
         ..opts(128, 64)
     };
@@ -300,10 +279,21 @@ fn c_course_lens_csg() {
     // the ring's front at (64, 56) faces the camera, perpendicular to the
     // light (travelling (-1, -1, 0)), so it has only the ambient term
     // 0.5·0.5 = 0.25 -> 64 (66: the pixel centre is a little right of x = 0).
-    let mut scene =
-        scene_from_file("scenes/public/aarxa__RayForge-CPP-Ray-Tracing-Engine/lens.ray");
-    scene.camera = Some(mesh_view::parse_camera("0,2.2,5, 0,1,0, 0,1,0, 15").expect("camera"));
-    check("c_lens", &render_scene(scene, &opts(128, 96)));
+    let side = Camera {
+        position: DVec3::new(0.0, 2.2, 5.0),
+        direction: DVec3::new(0.0, -1.2, -5.0),
+        up: DVec3::Y,
+        half_angle: 15f64.to_radians(),
+    };
+    let settings = RenderSettings {
+        camera: CameraChoice::Given(side),
+        ..opts(128, 96)
+    };
+    golden_file(
+        "c_lens",
+        "scenes/public/aarxa__RayForge-CPP-Ray-Tracing-Engine/lens.ray",
+        &settings,
+    );
 }
 
 const C_CSG_OPS: &str = "
@@ -407,7 +397,7 @@ fn c_light_sphere_soft_shadow() {
     // penumbra. The floor right under the light, (1.2, 0, 0) -> (74, 36),
     // is 0.08 + 0.8·0.8·1 = 0.72 -> 184. The band at the top is the black
     // background.
-    let options = RenderOptions {
+    let options = RenderSettings {
         light_samples: 16,
         ..opts(96, 72)
     };

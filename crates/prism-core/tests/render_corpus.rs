@@ -10,9 +10,9 @@ mod common;
 
 use common::corpus;
 
-use prism_core::geometry::World;
-use prism_core::reader::{load, LoadOptions};
-use prism_core::render::{self, mesh_view, CameraRays, RenderOptions};
+use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
+use prism_core::render::{mesh_view, CameraRays, Control};
+use prism_core::Error;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::mpsc;
@@ -54,30 +54,32 @@ fn size_for(path: &Path) -> (u32, u32) {
 }
 
 fn render_file(path: &Path) -> Outcome {
-    let loaded = load(path, &LoadOptions::default());
-    let Ok(mut scene) = loaded.result else {
-        return Outcome::Unloadable;
-    };
-    let world = match World::build(&scene, 0.0) {
-        Ok(w) => w,
-        Err(d) => return Outcome::Refused(d.message),
-    };
+    let input = SceneInput::path(path);
     let (width, height) = size_for(path);
-    let options = RenderOptions {
-        width,
-        height,
+    let settings = RenderSettings {
+        width: Some(width),
+        height: Some(height),
         ..Default::default()
     };
-    let own_camera_usable = scene
-        .camera
-        .is_none_or(|c| CameraRays::new(&c, width, height).is_ok());
-    if !own_camera_usable {
-        scene.camera = None;
-        if scene.lights.is_empty() {
-            scene.lights.push(mesh_view::auto_light());
-        }
-    }
-    match render::render(&scene, &world, &options, &|_, _| {}) {
+    let prepared = match Prepared::new(&input, &settings) {
+        Ok(p) => p,
+        Err(Error::Scene { .. }) => return Outcome::Unloadable,
+        Err(e) => return Outcome::Refused(e.to_string()),
+    };
+    let own_camera_usable =
+        (prepared.scene().camera).is_none_or(|c| CameraRays::new(&c, width, height).is_ok());
+    let rendered = if own_camera_usable {
+        prepared.render(&Control::default())
+    } else {
+        let no_lights = prepared.scene().lights.is_empty();
+        let automatic = RenderSettings {
+            camera: CameraChoice::Automatic,
+            lights: no_lights.then(|| vec![mesh_view::auto_light()]),
+            ..settings
+        };
+        Prepared::new(&input, &automatic).and_then(|p| p.render(&Control::default()))
+    };
+    match rendered {
         Ok(out) => {
             let bad = out
                 .image
@@ -92,7 +94,7 @@ fn render_file(path: &Path) -> Outcome {
                 _ => Outcome::NonFinite(bad),
             }
         }
-        Err(d) => Outcome::Refused(d.message),
+        Err(e) => Outcome::Refused(e.to_string()),
     }
 }
 

@@ -12,8 +12,9 @@ use common::shared;
 
 use glam::{DMat4, DVec3, Vec2, Vec3};
 use prism_core::geometry::{Ray, SurfaceHit, World};
+use prism_core::pipeline::{Prepared, RenderSettings};
 use prism_core::reader::{load, LoadOptions};
-use prism_core::render::{self, CameraRays, Film, RenderOptions};
+use prism_core::render::{CameraRays, Control, Film};
 use prism_core::scene::{
     Attenuation, Camera, Color, Format, Light, LightKind, Material, Mesh, Node, Scene, Shape,
     Transform, Tri,
@@ -28,17 +29,17 @@ fn load_scene(relative: &str) -> Scene {
     }
 }
 
-fn render_film(scene: &Scene, options: &RenderOptions) -> Film {
-    let world = World::build(scene, 0.0).expect("world");
-    render::render(scene, &world, options, &|_, _| {})
+fn render_film(scene: &Scene, settings: &RenderSettings) -> Film {
+    Prepared::from_scene(scene.clone(), settings)
+        .and_then(|p| p.render(&Control::default()))
         .expect("render")
         .image
 }
 
-fn options(width: u32, height: u32) -> RenderOptions {
-    RenderOptions {
-        width,
-        height,
+fn options(width: u32, height: u32) -> RenderSettings {
+    RenderSettings {
+        width: Some(width),
+        height: Some(height),
         ..Default::default()
     }
 }
@@ -111,14 +112,14 @@ fn dog_far_from_the_camera_has_no_shadow_speckle() {
     let (w, h) = DOG_SIZE;
     // Depth 0: only the direct light, so a pixel darkens only when its own
     // shadow ray is stopped (not through a reflection of a shadow).
-    let direct = RenderOptions {
+    let direct = RenderSettings {
         depth: 0,
         ..options(w, h)
     };
     let shadowed = render_film(&scene, &direct);
     let unshadowed = render_film(
         &scene,
-        &RenderOptions {
+        &RenderSettings {
             shadows: false,
             ..direct
         },

@@ -4,6 +4,7 @@ use crate::check::print_diagnostics;
 use crate::cli::InfoArgs;
 use crate::Failure;
 use prism_core::geometry::World;
+use prism_core::pipeline::extentless_shapes;
 use prism_core::reader::{load, LoadOptions};
 use prism_core::scene::{FileRole, Scene, Summary};
 
@@ -19,7 +20,12 @@ pub fn run(args: &InfoArgs) -> Result<(), Failure> {
     print!("{}", describe(scene));
     match World::build(scene, 0.0) {
         Ok(world) => {
-            crate::report_world(&world, args.strict)?;
+            if let Some(d) = extentless_shapes(&world, args.strict) {
+                eprint!("{}", loaded.sources.render(&d));
+                if args.strict {
+                    return Err(Failure::BadInput);
+                }
+            }
             let b = world.bounds();
             println!(
                 "bounds:     ({}) .. ({})",

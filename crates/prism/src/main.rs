@@ -7,6 +7,8 @@ mod check;
 mod cli;
 mod info;
 mod render;
+mod view_args;
+mod write;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -33,25 +35,6 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
         Err(_) => ExitCode::from(1),
-    }
-}
-
-/// Says what the world builder left out (shapes with no extent); with
-/// `--strict` that is an error, as every warning is.
-pub fn report_world(world: &prism_core::geometry::World, strict: bool) -> Result<(), Failure> {
-    let n = world.degenerate_shape_count();
-    if n == 0 {
-        return Ok(());
-    }
-    let level = if strict { "error" } else { "warning" };
-    eprintln!(
-        "prism: {level}: {n} shape{} with no extent (zero radius or size, or a singular transform) not rendered",
-        if n == 1 { "" } else { "s" }
-    );
-    if strict {
-        Err(Failure::BadInput)
-    } else {
-        Ok(())
     }
 }
 

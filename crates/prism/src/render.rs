@@ -1,29 +1,28 @@
 //! `prism render [SCENE] [-o OUT] [options]`
 
-use crate::check::print_diagnostics;
 use crate::cli::RenderArgs;
+use crate::view_args::{parse_camera, parse_light};
+use crate::write::{write_aov, write_image};
 use crate::Failure;
 use indicatif::{ProgressBar, ProgressStyle};
-use prism_core::geometry::World;
-use prism_core::reader::{load, LoadOptions};
-use prism_core::render::{self, default_scene, mesh_view, output, Aov, RenderOptions};
-use prism_core::{Scene, SourceMap};
+use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
+use prism_core::render::{Aov, Control, Execution};
+use prism_core::{Diagnostic, Error, SourceMap};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let started = Instant::now();
-    let mut scene = load_scene(args)?;
-    apply_overrides(&mut scene, args)?;
-    let loaded_at = Instant::now();
-
-    let options = render_options(args, &scene)?;
+    let settings = settings(args)?;
+    let input = match &args.scene {
+        Some(path) => SceneInput::path(path),
+        None => SceneInput::Builtin,
+    };
+    let prepared = Prepared::new(&input, &settings).map_err(report)?;
+    print_all(prepared.diagnostics(), prepared.sources());
+    let options = prepared.options();
     let output_path = output_path(args);
-    let world = World::build(&scene, args.time).map_err(|e| report(&e))?;
-    crate::report_world(&world, args.strict)?;
-    scene.release_geometry();
-    let built_at = Instant::now();
 
     let bar = progress_bar(args, options.width as u64 * options.height as u64);
     let progress = |done: u64, _total: u64| {
@@ -31,30 +30,34 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             b.set_position(done);
         }
     };
-    let rendered = render::render(&scene, &world, &options, &progress).map_err(|e| report(&e))?;
+    let control = Control {
+        progress: &progress,
+        cancel: None,
+    };
+    let rendered = prepared.render(&control).map_err(report)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let rendered_at = Instant::now();
 
-    output::write(&output_path, &rendered.image)
+    write_image(&output_path, &rendered.image)
         .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", output_path.display())))?;
-    if let (Some(aov), Some(film)) = (options.aov, &rendered.aov) {
+    if let Some((aov, film)) = &rendered.aov {
         let path = aov_path(&output_path, args.aov.as_deref().unwrap_or("aov"));
-        output::write_aov(&path, film, aov)
+        write_aov(&path, film, *aov)
             .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
     }
     if !args.quiet {
         let s = rendered.stats;
-        let secs = (rendered_at - built_at).as_secs_f64();
+        let t = rendered.timings;
+        let secs = t.render.as_secs_f64();
         eprintln!(
             "{}: {}×{} in {:.3} s (load {:.3} s, build {:.3} s, render {:.3} s); rays: {} camera, {} shadow, {} reflected, {} transmitted; {:.2} Mrays/s",
             output_path.display(),
             options.width,
             options.height,
             started.elapsed().as_secs_f64(),
-            (loaded_at - started).as_secs_f64(),
-            (built_at - loaded_at).as_secs_f64(),
+            t.load.as_secs_f64(),
+            t.build.as_secs_f64(),
             secs,
             s.camera,
             s.shadow,
@@ -66,63 +69,74 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn load_scene(args: &RenderArgs) -> Result<Scene, Failure> {
-    let Some(path) = &args.scene else {
-        return Ok(default_scene::default_scene());
+/// The command line's options as the library's settings; bad `--camera`,
+/// `--light` or `--aov` strings are reported here.
+fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
+    let camera = match &args.camera {
+        Some(text) => CameraChoice::Given(parse_camera(text).map_err(bad_option)?),
+        None => CameraChoice::Scene,
     };
-    let loaded = load(
-        path,
-        &LoadOptions {
-            strict: args.strict,
-        },
-    );
-    print_diagnostics(&loaded);
-    let mut scene = loaded.result.map_err(|_| Failure::BadInput)?;
-    // A mesh rendered on its own gets the light of SPEC 6 (the camera is
-    // made by the renderer from the bounding box when the scene has none).
-    if scene.format.is_mesh() && scene.lights.is_empty() {
-        scene.lights.push(mesh_view::auto_light());
-    }
-    Ok(scene)
-}
-
-fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
-    if let Some(text) = &args.camera {
-        scene.camera = Some(mesh_view::parse_camera(text).map_err(bad_option)?);
-    }
-    if !args.light.is_empty() {
-        scene.lights = args
-            .light
-            .iter()
-            .map(|l| mesh_view::parse_light(l))
-            .collect::<Result<_, _>>()
-            .map_err(bad_option)?;
-    }
-    Ok(())
-}
-
-fn render_options(args: &RenderArgs, scene: &Scene) -> Result<RenderOptions, Failure> {
-    let (own_w, own_h) = scene.resolution.unwrap_or((640, 480));
+    let lights = if args.light.is_empty() {
+        None
+    } else {
+        Some(
+            args.light
+                .iter()
+                .map(|l| parse_light(l))
+                .collect::<Result<_, _>>()
+                .map_err(bad_option)?,
+        )
+    };
     let aov = args
         .aov
         .as_deref()
         .map(Aov::parse)
         .transpose()
         .map_err(bad_option)?;
-    let options = RenderOptions {
-        width: args.width.unwrap_or(own_w),
-        height: args.height.unwrap_or(own_h),
+    Ok(RenderSettings {
+        width: args.width,
+        height: args.height,
         samples: args.samples,
         depth: args.depth,
         cutoff: args.cutoff,
         shadows: !args.no_shadows,
         light_samples: args.light_samples,
-        threads: args.threads,
+        time: args.time,
+        camera,
+        lights,
         aov,
-        ..RenderOptions::default()
-    };
-    options.validate().map_err(|e| report(&e))?;
-    Ok(options)
+        strict: args.strict,
+        execution: Execution::Pool {
+            threads: args.threads,
+        },
+        ..RenderSettings::default()
+    })
+}
+
+/// Prints the load's warnings, in file order.
+fn print_all(diagnostics: &[Diagnostic], sources: &SourceMap) {
+    for d in diagnostics {
+        eprint!("{}", sources.render(d));
+    }
+}
+
+/// Prints a failed load or render as the user should see it; bad input
+/// (the scene, an option) exits 2, anything else 1.
+fn report(e: Error) -> Failure {
+    match e {
+        Error::Scene {
+            diagnostics,
+            sources,
+        } => {
+            print_all(&diagnostics, &sources);
+            Failure::BadInput
+        }
+        Error::Render { .. } => {
+            eprintln!("prism: {e}");
+            Failure::BadInput
+        }
+        Error::Cancelled | Error::Io(_) => Failure::Internal(e.to_string()),
+    }
 }
 
 fn output_path(args: &RenderArgs) -> PathBuf {
@@ -166,12 +180,5 @@ fn progress_bar(args: &RenderArgs, pixels: u64) -> Option<ProgressBar> {
 
 fn bad_option(message: String) -> Failure {
     eprintln!("prism: error: {message}");
-    Failure::BadInput
-}
-
-/// Prints a diagnostic that has no source file of its own (render-time
-/// errors: camera, options).
-fn report(d: &prism_core::Diagnostic) -> Failure {
-    eprint!("{}", SourceMap::default().render(d));
     Failure::BadInput
 }

@@ -11,7 +11,8 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use prism_bench::{incoherent_rays, parse_args, primary_rays, run};
-use prism_core::reader::{load, LoadOptions};
+use prism_core::pipeline::SceneInput;
+use prism_core::reader::LoadOptions;
 use prism_core::scene::Node;
 use std::time::Duration;
 
@@ -29,7 +30,7 @@ fn main() {
         eprintln!("obvhs-raycast: {e}");
         std::process::exit(2)
     });
-    let loaded = load(&args.mesh, &LoadOptions::default());
+    let loaded = SceneInput::path(&args.mesh).load(&LoadOptions::default());
     let scene = loaded.result.unwrap_or_else(|e| {
         eprint!("{}", loaded.sources.render(&e));
         std::process::exit(2)

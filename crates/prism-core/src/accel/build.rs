@@ -2,7 +2,7 @@
 //! on each axis), built in parallel with rayon for large inputs. Leaves are
 //! ranges of the primitive order the build leaves behind.
 
-use crate::geometry::Aabb;
+use crate::kernels::Aabb;
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use rayon::prelude::*;
 

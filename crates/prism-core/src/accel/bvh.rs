@@ -8,9 +8,10 @@ pub use super::build::LeafCost;
 #[cfg(test)]
 use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
-use super::pages::huge_page_vec;
-use super::simd::{has_avx2, Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
-use crate::geometry::{Aabb, Ray};
+use crate::kernels::cpu::has_avx2;
+use crate::kernels::pages::huge_page_vec;
+use crate::kernels::simd::{Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
+use crate::kernels::{Aabb, Ray};
 use std::mem::MaybeUninit;
 
 /// A child reference: a node index, or `LEAF | start << 3 | (count - 1)`.
@@ -217,16 +218,26 @@ impl Bvh {
         }
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_avx2(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.closest_with::<super::simd::Avx2>(root, ray, t_max, visitor)
+        self.closest_with::<crate::kernels::simd::Avx2>(root, ray, t_max, visitor)
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn any_avx2(&self, root: Ref, ray: &Ray, t_max: f32, visitor: &mut impl Visitor) {
-        self.any_with::<super::simd::Avx2>(root, ray, t_max, visitor)
+        self.any_with::<crate::kernels::simd::Avx2>(root, ray, t_max, visitor)
     }
 
     /// Starts loading node `r` (not a leaf), which the traversal has just
@@ -541,7 +552,7 @@ mod tests {
     /// components, where rounding and the NaN rule of the slab test matter.
     #[test]
     fn traversals_visit_every_box_the_ray_meets() {
-        use super::super::test_rng::Rng;
+        use crate::kernels::test_rng::Rng;
         let mut rng = Rng(0x853C49E6748FEA9B);
         for round in 0..200 {
             let scale = [1.0, 1e3, 1e5][round % 3];

@@ -6,22 +6,17 @@
 //! * `packet`: closest-hit traversal for packets of up to 16 coherent rays.
 //! * `ray_lanes512`: the packet's AVX-512 kernels (sixteen rays a register,
 //!   chosen at run time).
-//! * `simd`: the 8-lane box and triangle tests (AVX2 chosen at run time,
-//!   a portable fallback with bit-identical results).
-//! * `pages`: the big arrays on transparent huge pages.
 //!
-//! The BVH knows primitives only by index and bounds; the world decides
-//! what a primitive is and how to intersect it (a `Visitor`).
+//! Built on `crate::kernels` alone: the 8-lane box and triangle tests
+//! (`kernels::simd`), `Ray`, `Aabb`, CPU feature detection and huge pages
+//! come from there. The BVH knows primitives only by index and bounds; the
+//! world decides what a primitive is and how to intersect it (a `Visitor`).
 
 mod build;
 mod bvh;
 mod packet;
-pub(crate) mod pages;
 #[cfg(target_arch = "x86_64")]
-pub mod ray_lanes512;
-pub mod simd;
-#[cfg(test)]
-mod test_rng;
+pub(crate) mod ray_lanes512;
 
 pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 pub use packet::{Packet, PacketKernel, PacketVisitor, PACKET};

@@ -16,13 +16,13 @@
 //! the single ray's (the world handles order-dependent exact ties).
 
 use super::bvh::{leaf_of, sort_far_to_near, stack_slots, Bvh, Stack};
-use super::simd::{has_avx2, Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 #[cfg(target_arch = "x86_64")]
-use super::{
-    ray_lanes512::{has_avx512, Avx512},
-    simd::Avx2,
-};
-use crate::geometry::Ray;
+use super::ray_lanes512::Avx512;
+use crate::kernels::cpu::has_avx2;
+use crate::kernels::simd::{Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
+use crate::kernels::Ray;
+#[cfg(target_arch = "x86_64")]
+use crate::kernels::{cpu::has_avx512, simd::Avx2};
 use glam::Vec3;
 use std::cell::OnceCell;
 
@@ -392,6 +392,12 @@ pub(super) mod frustum_avx {
     use std::arch::x86_64::*;
 
     /// Callers must have AVX enabled.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX: call it only from functions compiled with
+    /// `avx2,fma` or `avx512f,avx2,fma`, entered after `has_avx2` or
+    /// `has_avx512` (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(in crate::accel) unsafe fn boxes(
         packet: &Packet,
@@ -457,6 +463,11 @@ impl Bvh {
         self.closest_packet_with::<Portable>(packet, bound, visitor)
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn closest_packet_avx512(
@@ -468,6 +479,11 @@ impl Bvh {
         self.closest_packet_with::<Avx512>(packet, bound, visitor)
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn closest_packet_avx2(
@@ -565,8 +581,8 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::simd::{Kernel, RayBoxes};
-    use crate::accel::test_rng::Rng;
+    use crate::kernels::simd::{Kernel, RayBoxes};
+    use crate::kernels::test_rng::Rng;
 
     #[test]
     fn packets_refuse_mixed_signs_zero_components_and_empty_masks() {
@@ -603,6 +619,11 @@ mod tests {
         assert_eq!(p.near, [0, 3, 5]);
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx2_frustum(p: &Packet, b: &Boxes8, t_max: f32, near: &mut [f32; LANES]) -> u32 {
@@ -672,6 +693,11 @@ mod tests {
         assert!(kept > 5000 && refused > 1000, "{kept} {refused}");
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn avx512_packet_of(rays: &[Ray]) -> Option<Packet> {

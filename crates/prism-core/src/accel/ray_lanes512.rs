@@ -4,14 +4,14 @@
 //! instead of two of AVX2's eight lanes. Same IEEE operations in the same
 //! order as the portable kernels (no fused multiply-add), so the results
 //! are bit-identical; the single ray's eight-lane kernels are AVX2's.
-//! Chosen at run time (`has_avx512`).
+//! Chosen at run time (`kernels::cpu::has_avx512`).
 
 use super::packet::{frustum_avx, LaneRanges, Packet, PacketKernel, PACKET};
-use super::simd::{
-    has_avx2, Avx2, BestHits16, Boxes8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16,
-    TriLanes, Triangles8, FAR_SCALE, LANES, RAYS,
+use crate::kernels::simd::{
+    Avx2, BestHits16, Boxes8, Kernel, RayBoxes, RayHits16, RayLanesKernel, Rays16, TriLanes,
+    Triangles8, FAR_SCALE, LANES, RAYS,
 };
-use crate::geometry::Ray;
+use crate::kernels::Ray;
 use glam::Vec3;
 use std::arch::x86_64::*;
 use std::mem::{offset_of, size_of};
@@ -19,12 +19,6 @@ use std::mem::{offset_of, size_of};
 /// Only used inside functions compiled with `avx512f,avx2,fma` enabled,
 /// after `has_avx512` said so.
 pub struct Avx512;
-
-/// Whether the AVX-512 packet kernels can run here.
-#[inline]
-pub fn has_avx512() -> bool {
-    is_x86_feature_detected!("avx512f") && has_avx2()
-}
 
 // A packet's rays are one register's lanes.
 const _: () = assert!(PACKET == RAYS && RAYS == 16);
@@ -59,16 +53,31 @@ impl Kernel for Avx512 {
     }
 }
 
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn load(v: &[f32; RAYS]) -> __m512 {
     _mm512_loadu_ps(v.as_ptr())
 }
 
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn load3(v: &[[f32; RAYS]; 3]) -> [__m512; 3] {
     [load(&v[0]), load(&v[1]), load(&v[2])]
 }
 
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn splat(v: Vec3) -> [__m512; 3] {
     [
@@ -78,6 +87,11 @@ unsafe fn splat(v: Vec3) -> [__m512; 3] {
     ]
 }
 
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn sub(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
     [
@@ -88,6 +102,12 @@ unsafe fn sub(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
 }
 
 /// `a × b` per lane, in `Vec3::cross` order.
+///
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn cross(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
     [
@@ -98,6 +118,12 @@ unsafe fn cross(a: [__m512; 3], b: [__m512; 3]) -> [__m512; 3] {
 }
 
 /// `a · b` per lane, in `Vec3::dot` order.
+///
+/// # Safety
+///
+/// The CPU must support AVX-512F (and AVX2 and FMA): call it only from
+/// functions compiled with `#[target_feature(enable = "avx512f,avx2,fma")]`,
+/// entered after `has_avx512` (`is_x86_feature_detected!`) returned `true`.
 #[inline(always)]
 unsafe fn dot(a: [__m512; 3], b: [__m512; 3]) -> __m512 {
     _mm512_add_ps(
@@ -107,7 +133,7 @@ unsafe fn dot(a: [__m512; 3], b: [__m512; 3]) -> __m512 {
 }
 
 impl RayLanesKernel for Avx512 {
-    /// The steps of `geometry::intersect_triangle_edges`, the sixteen rays
+    /// The steps of `kernels::intersect_edges`, the sixteen rays
     /// per instruction.
     #[inline(always)]
     fn triangle_rays(
@@ -294,9 +320,38 @@ impl PacketKernel for Avx512 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::simd::Portable;
-    use crate::accel::test_rng::Rng;
+    use crate::kernels::cpu::{has_avx2, has_avx512};
+    use crate::kernels::intersect_edges;
+    use crate::kernels::simd::Portable;
+    use crate::kernels::test_rng::Rng;
 
+    /// Says on stderr that the AVX-512 half of a test did not run, and what
+    /// was compared instead.
+    fn skip_avx512(compared: &str) {
+        eprintln!("skipped: CPU lacks AVX-512, compared {compared} only");
+    }
+
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn triangle_rays_avx2(
+        rays: &Rays16,
+        test: u32,
+        tri: [Vec3; 3],
+        limit: &[f32; RAYS],
+        out: &mut RayHits16,
+    ) -> u32 {
+        Avx2::triangle_rays(rays, test, tri, limit, out)
+    }
+
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn triangle_rays_512(
         rays: &Rays16,
@@ -308,6 +363,11 @@ mod tests {
         Avx512::triangle_rays(rays, test, tri, limit, out)
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn rays_in_box_512(p: &Packet, b: &Boxes8, lane: usize, bound: &[f32; PACKET]) -> u32 {
         Avx512::rays_in_box(p, b, lane, bound)
@@ -347,10 +407,17 @@ mod tests {
         }
     }
 
+    /// The AVX-512 leaf test against the portable one; the portable one
+    /// against the scalar test (and AVX2's) on every CPU.
     #[test]
     fn triangle_rays_agree_with_the_portable_kernel_bit_for_bit() {
-        if !has_avx512() {
-            return;
+        let (avx512, avx2) = (has_avx512(), has_avx2());
+        if !avx512 {
+            skip_avx512(if avx2 {
+                "portable, scalar and AVX2"
+            } else {
+                "portable and scalar"
+            });
         }
         let mut rng = Rng(0x853C49E6748FEA9B);
         let mut hits = 0;
@@ -366,20 +433,47 @@ mod tests {
             let [v1, v2, v3] = [0, 1, 2].map(|_| rng.tricky_vec(-2.0, 2.0));
             let tri = [v1, v2 - v1, v3 - v1];
             let test = subset(&mut rng, round);
-            let (mut h1, mut h2) = (RayHits16::default(), RayHits16::default());
+            let mut h1 = RayHits16::default();
             let m1 = Portable::triangle_rays(&lanes, test, tri, &limit, &mut h1);
-            // SAFETY: AVX-512F, AVX2 and FMA were detected above.
-            let m2 = unsafe { triangle_rays_512(&lanes, test, tri, &limit, &mut h2) };
-            assert_eq!(m1, m2, "round {round}");
-            for r in (0..RAYS).filter(|r| m1 >> r & 1 == 1) {
-                let bits = |h: &RayHits16| [h.t[r], h.alpha[r], h.beta[r]].map(f32::to_bits);
-                assert_eq!(bits(&h1), bits(&h2), "round {round} ray {r}");
-                hits += 1;
+            let bits = |h: &RayHits16, r: usize| [h.t[r], h.alpha[r], h.beta[r]].map(f32::to_bits);
+            for (r, &limit) in limit.iter().enumerate() {
+                let o = Vec3::new(lanes.o[0][r], lanes.o[1][r], lanes.o[2][r]);
+                let d = Vec3::new(lanes.d[0][r], lanes.d[1][r], lanes.d[2][r]);
+                let want = intersect_edges(o, d, tri, limit).filter(|_| test >> r & 1 == 1);
+                assert_eq!(m1 >> r & 1 == 1, want.is_some(), "round {round} ray {r}");
+                if let Some(w) = want {
+                    assert_eq!(bits(&h1, r), [w.t, w.alpha, w.beta].map(f32::to_bits));
+                }
             }
+            let mut others = Vec::new();
+            if avx2 {
+                let mut h = RayHits16::default();
+                // SAFETY: AVX2 and FMA were detected above.
+                let m = unsafe { triangle_rays_avx2(&lanes, test, tri, &limit, &mut h) };
+                others.push((m, h));
+            }
+            if avx512 {
+                let mut h = RayHits16::default();
+                // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+                let m = unsafe { triangle_rays_512(&lanes, test, tri, &limit, &mut h) };
+                others.push((m, h));
+            }
+            for (m2, h2) in &others {
+                assert_eq!(m1, *m2, "round {round}");
+                for r in (0..RAYS).filter(|r| m1 >> r & 1 == 1) {
+                    assert_eq!(bits(&h1, r), bits(h2, r), "round {round} ray {r}");
+                }
+            }
+            hits += m1.count_ones();
         }
         assert!(hits > 2000, "{hits}");
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn take_nearer_512(
         hits: &RayHits16,
@@ -392,13 +486,43 @@ mod tests {
         Avx512::take_nearer(hits, hit, found, slot, t, best)
     }
 
+    /// `RayLanesKernel::take_nearer` as its documentation states it, ray by
+    /// ray: the reference for the portable loop.
+    fn offers(
+        hits: &RayHits16,
+        hit: u32,
+        found: u32,
+        slot: u32,
+        t: &mut [f32; RAYS],
+        best: &mut BestHits16,
+    ) -> u32 {
+        let mut ties = 0;
+        for (r, t) in t.iter_mut().enumerate() {
+            if hit & 1 << r == 0 {
+                continue;
+            }
+            let has_best = found & 1 << r != 0;
+            if has_best && hits.t[r] == *t {
+                ties |= 1 << r;
+            } else if !has_best || hits.t[r] < *t {
+                *t = hits.t[r];
+                best.alpha[r] = hits.alpha[r];
+                best.beta[r] = hits.beta[r];
+                best.tri[r] = slot;
+            }
+        }
+        ties
+    }
+
     /// Offers of hits nearer, farther and at exactly the best distance, to
-    /// rays with and without a best: the masked stores leave every lane as
-    /// the portable loop does.
+    /// rays with and without a best: the portable loop does what the
+    /// reference does, and the masked stores leave every lane as the
+    /// portable loop does.
     #[test]
     fn take_nearer_agrees_with_the_portable_offers() {
-        if !has_avx512() {
-            return;
+        let avx512 = has_avx512();
+        if !avx512 {
+            skip_avx512("portable and the scalar reference");
         }
         let mut rng = Rng(0x2F3B_4C5D_6E7F_8091);
         let (mut taken, mut tied) = (0, 0);
@@ -421,32 +545,48 @@ mod tests {
             let hit = subset(&mut rng, round);
             let found = subset(&mut rng, round + 1);
             let slot = round as u32;
-            let (mut t2, mut best2) = (t, best);
+            let (before_t, before_best) = (t, best);
             let want = Portable::take_nearer(&hits, hit, found, slot, &mut t, &mut best);
-            // SAFETY: AVX-512F, AVX2 and FMA were detected above.
-            let got = unsafe { take_nearer_512(&hits, hit, found, slot, &mut t2, &mut best2) };
-            assert_eq!(got, want, "round {round}");
-            assert_eq!(t.map(f32::to_bits), t2.map(f32::to_bits), "round {round}");
-            assert_eq!(best.alpha.map(f32::to_bits), best2.alpha.map(f32::to_bits));
-            assert_eq!(best.beta.map(f32::to_bits), best2.beta.map(f32::to_bits));
-            assert_eq!(best.tri, best2.tri, "round {round}");
+            let same = |got: u32, t2: &[f32; RAYS], best2: &BestHits16| {
+                assert_eq!(got, want, "round {round}");
+                assert_eq!(t.map(f32::to_bits), t2.map(f32::to_bits), "round {round}");
+                assert_eq!(best.alpha.map(f32::to_bits), best2.alpha.map(f32::to_bits));
+                assert_eq!(best.beta.map(f32::to_bits), best2.beta.map(f32::to_bits));
+                assert_eq!(best.tri, best2.tri, "round {round}");
+            };
+            let (mut t2, mut best2) = (before_t, before_best);
+            let got = offers(&hits, hit, found, slot, &mut t2, &mut best2);
+            same(got, &t2, &best2);
+            if avx512 {
+                let (mut t2, mut best2) = (before_t, before_best);
+                // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+                let got = unsafe { take_nearer_512(&hits, hit, found, slot, &mut t2, &mut best2) };
+                same(got, &t2, &best2);
+            }
             taken += best.tri.iter().filter(|&&s| s == slot).count();
             tied += want.count_ones();
         }
         assert!(taken > 10_000 && tied > 10_000, "{taken} {tied}");
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn widest_512(p: &Packet, bound: &[f32; PACKET]) -> f32 {
         Avx512::widest(p, bound)
     }
 
     /// The largest usable bound of the packet's rays, as the portable fold
-    /// finds it, over NaN, infinite and equal bounds and partial packets.
+    /// finds it (and as a left-to-right fold over the rays finds it), over
+    /// NaN, infinite and equal bounds and partial packets.
     #[test]
     fn widest_agrees_with_the_portable_fold() {
-        if !has_avx512() {
-            return;
+        let avx512 = has_avx512();
+        if !avx512 {
+            skip_avx512("portable and a left-to-right fold");
         }
         let mut rng = Rng(0x6A09_E667_F3BC_C908);
         let mut nans = 0;
@@ -465,20 +605,29 @@ mod tests {
             }
             nans += bound.iter().filter(|b| b.is_nan()).count();
             let want = <Portable as PacketKernel>::widest(&p, &bound);
-            // SAFETY: as above.
-            let got = unsafe { widest_512(&p, &bound) };
-            assert!(
-                got == want || got.is_nan() && want.is_nan(),
-                "round {round}"
-            );
+            let fold = (0..RAYS)
+                .filter(|r| p.active() >> r & 1 == 1 && !bound[*r].is_nan())
+                .fold(f32::NEG_INFINITY, |w, r| w.max(bound[r]));
+            assert_eq!(want, fold, "round {round}");
+            if avx512 {
+                // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+                let got = unsafe { widest_512(&p, &bound) };
+                assert!(
+                    got == want || got.is_nan() && want.is_nan(),
+                    "round {round}"
+                );
+            }
         }
         assert!(nans > 1000, "{nans}");
     }
 
+    /// The exact test of the packet's rays against one box: the portable
+    /// one is each ray's own slab test, the AVX-512 one the portable one.
     #[test]
     fn rays_in_box_agrees_with_the_portable_test_bit_for_bit() {
-        if !has_avx512() {
-            return;
+        let avx512 = has_avx512();
+        if !avx512 {
+            skip_avx512("portable and the single-ray slab test");
         }
         let mut rng = Rng(0xDA942042E4DD58B5);
         let (mut packets, mut passed, mut culled) = (0, 0, 0);
@@ -499,11 +648,27 @@ mod tests {
                 }
             }
             let bound = limits(&mut rng);
+            // Each ray's own test of the eight boxes, as bits by box.
+            let own: Vec<u32> = (0..RAYS)
+                .map(|r| {
+                    let l = p.rays();
+                    let o = Vec3::new(l.o[0][r], l.o[1][r], l.o[2][r]);
+                    let d = Vec3::new(l.d[0][r], l.d[1][r], l.d[2][r]);
+                    let mut near = [0.0; LANES];
+                    Portable::boxes(&boxes, &RayBoxes::new(o, d), bound[r], &mut near)
+                })
+                .collect();
             for lane in 0..LANES {
                 let want = <Portable as PacketKernel>::rays_in_box(&p, &boxes, lane, &bound);
-                // SAFETY: as above.
-                let got = unsafe { rays_in_box_512(&p, &boxes, lane, &bound) };
-                assert_eq!(got, want, "round {round} lane {lane}");
+                let single = (0..RAYS)
+                    .filter(|&r| p.active() >> r & 1 == 1 && own[r] >> lane & 1 == 1)
+                    .fold(0, |m, r| m | 1 << r);
+                assert_eq!(want, single, "round {round} lane {lane}");
+                if avx512 {
+                    // SAFETY: AVX-512F, AVX2 and FMA were detected above.
+                    let got = unsafe { rays_in_box_512(&p, &boxes, lane, &bound) };
+                    assert_eq!(got, want, "round {round} lane {lane}");
+                }
                 passed += want.count_ones();
                 culled += (p.active() & !want).count_ones();
             }

@@ -92,6 +92,12 @@ impl BallLanes {
 }
 
 /// `Ball::may_cross` of four balls in the lanes of f64 AVX2 registers.
+///
+/// # Safety
+///
+/// The CPU must support AVX2, the feature this function is compiled with:
+/// `BallLine::new` checks it with `has_avx2` (`is_x86_feature_detected!`).
+/// (`balls` is checked to hold at least `BALL_LANES` balls.)
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn may_cross_avx2(balls: &[Ball], line: &BallLine, lo: f64, hi: f64) -> u32 {
@@ -177,7 +183,7 @@ impl BallLine {
             o,
             d,
             inv_dd: 1.0 / d.length_squared(),
-            avx2: crate::accel::simd::has_avx2(),
+            avx2: crate::kernels::cpu::has_avx2(),
         }
     }
 

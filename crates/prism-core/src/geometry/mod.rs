@@ -1,9 +1,12 @@
-//! Rays, bounding boxes, the shapes' intersection routines, and the
-//! flattened world the renderer queries (SPEC section 2).
+//! The shapes' intersection routines and the flattened world the renderer
+//! queries (SPEC section 2), built on `crate::kernels` (`Ray`, `Aabb`, the
+//! Möller–Trumbore test, the SIMD kernels; `Ray` and `Aabb` are re-exported
+//! here) and `crate::accel` (the BVH).
 //!
 //! * `flatten`: the node tree to world-space primitives (explicit stack,
 //!   instances with cycle and depth checks, key frames at the render time).
-//! * `triangle`: compact f32 triangles, Möller–Trumbore.
+//! * `triangle`: compact f32 triangles (the Möller–Trumbore test itself is
+//!   `kernels::triangle`).
 //! * `solid` with `sphere`, `boxes`, `cone`, `torus`: analytic shapes in f64
 //!   canonical object space behind their matrices (ellipsoids included).
 //! * `polygon`: NFF polygons (crossing number; mean-value `pp` normals).
@@ -15,7 +18,6 @@
 //!   passes over the shape it leaves when it cannot meet it again
 //!   (`World::intersect_leaving`, `World::shadow_transmittance`).
 
-mod aabb;
 mod ball_lanes;
 mod boxes;
 mod cone;
@@ -23,7 +25,6 @@ mod csg;
 mod error;
 mod flatten;
 mod polygon;
-mod ray;
 mod solid;
 mod sphere;
 mod torus;
@@ -32,11 +33,7 @@ mod world;
 #[cfg(test)]
 pub(crate) mod world_tests;
 
-pub use aabb::Aabb;
+pub use crate::kernels::{Aabb, Ray};
 pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
-pub use ray::Ray;
-#[cfg(test)]
-pub(crate) use triangle::intersect as intersect_triangle;
-pub(crate) use triangle::intersect_edges as intersect_triangle_edges;
 pub(crate) use world::NO_SHAPE;
 pub use world::{Hit, PacketSimd, SurfaceHit, World};

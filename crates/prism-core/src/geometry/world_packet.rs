@@ -19,15 +19,17 @@
 
 use super::{Closest, Found, Hit, OnShapes, Query, Search, World};
 #[cfg(target_arch = "x86_64")]
-use crate::accel::ray_lanes512::{has_avx512, Avx512};
+use crate::accel::ray_lanes512::Avx512;
+use crate::accel::{Packet, PacketKernel, PacketVisitor, Visitor, PACKET};
+use crate::geometry::{Ray, SurfaceHit};
 #[cfg(target_arch = "x86_64")]
-use crate::accel::simd::{has_avx2, Avx2};
-use crate::accel::simd::{
+use crate::kernels::cpu::{has_avx2, has_avx512};
+#[cfg(target_arch = "x86_64")]
+use crate::kernels::simd::Avx2;
+use crate::kernels::simd::{
     BestHits16, Portable, RayHits16, RayLanesKernel, Rays16, TriLanes, LANES, RAYS,
 };
-use crate::accel::{Packet, PacketKernel, PacketVisitor, Visitor, PACKET};
-use crate::geometry::triangle::TriHit;
-use crate::geometry::{Ray, SurfaceHit};
+use crate::kernels::TriHit;
 use glam::Vec3;
 
 /// What a packet query answers per ray: the renderer's hit record
@@ -164,6 +166,12 @@ impl World {
 
     /// The packet query compiled for AVX2: the packet's setup and hit
     /// records as well as the traversal.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn packet_query_avx2<A: PacketAnswer>(
@@ -176,6 +184,12 @@ impl World {
     }
 
     /// The packet query with the AVX-512 packet kernels.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
     unsafe fn packet_query_avx512<A: PacketAnswer>(
@@ -436,7 +450,7 @@ impl PacketVisitor for OnShapePacket<'_> {
             rays &= rays - 1;
             // The shape tests are scalar f64: no kernel of the packet's.
             bound[r] = OnShapes(&mut self.searches[r])
-                .closest::<crate::accel::simd::Portable>(start, count);
+                .closest::<crate::kernels::simd::Portable>(start, count);
         }
     }
 }
@@ -622,11 +636,21 @@ mod tests {
         out: &mut [Option<SurfaceHit>],
         kernels: Kernels,
     ) -> Option<u32> {
+        /// # Safety
+        ///
+        /// The CPU must support AVX2 and FMA, the features this function is
+        /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+        /// returned `true`.
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn avx2(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
             w.intersect_sixteen::<Avx2, _>(rays, t, out)
         }
+        /// # Safety
+        ///
+        /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
+        /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
+        /// returned `true`.
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx2,fma")]
         unsafe fn avx512(w: &World, rays: &[Ray], t: f32, out: &mut [Option<SurfaceHit>]) -> u32 {
@@ -953,7 +977,7 @@ mod tests {
     /// world for whole, half and scattered packets.
     #[test]
     fn per_ray_and_per_triangle_leaf_tests_agree() {
-        use crate::accel::simd::Portable;
+        use crate::kernels::simd::Portable;
         let w = mesh_world(6);
         let rays = camera_tiles(Vec3::new(2.0, 3.0, 4.0), Vec3::ZERO, 32, 0.5);
         let (mut hits, mut ties, mut packets) = (0, 0, 0);

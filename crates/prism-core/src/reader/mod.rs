@@ -5,6 +5,7 @@
 //! One module per format; each exposes `read(ctx, file, role) -> Part`.
 
 mod detect;
+mod files;
 mod keyframes;
 pub mod lexer;
 mod nff;
@@ -19,6 +20,7 @@ mod test_read;
 mod texture_file;
 
 pub use detect::{detect, detect_with_hint, Detected};
+pub use files::{DiskFiles, FileSource, MemoryFiles};
 
 use crate::diagnostics::{Diagnostic, Diagnostics, FileId, Severity, SourceMap, Span};
 use crate::scene::{
@@ -79,22 +81,38 @@ impl Loaded {
     }
 }
 
-/// Loads a scene file and everything it refers to.
+/// Loads a scene file from disk and everything it refers to.
 pub fn load(path: &Path, options: &LoadOptions) -> Loaded {
-    let mut ctx = LoadContext::new(path);
-    let result = ctx.load_top(path);
-    ctx.finish(result, options)
+    load_from(path, None, Arc::new(DiskFiles), options)
 }
 
-/// Loads a scene from text in memory; includes and textures resolve
-/// against `path`'s folder as if the text were that file.
+/// Loads a scene from text in memory; includes and textures resolve on
+/// disk against `path`'s folder as if the text were that file.
 pub fn load_source(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> Loaded {
-    let mut ctx = LoadContext::new(path);
-    let result = ctx.load_top_bytes(path, Arc::from(bytes));
+    load_from(path, Some(Arc::from(bytes)), Arc::new(DiskFiles), options)
+}
+
+/// Loads the scene file `path` from `files`, or, when `text` is given, that
+/// text as if it were the file `path` (which then need not exist); every
+/// file it refers to is read from `files`, resolved against `path`'s
+/// folder first (SPEC 6).
+pub fn load_from(
+    path: &Path,
+    text: Option<Arc<[u8]>>,
+    files: Arc<dyn FileSource>,
+    options: &LoadOptions,
+) -> Loaded {
+    let mut ctx = LoadContext::new(path, files);
+    let result = match text {
+        Some(bytes) => ctx.load_top_bytes(path, bytes),
+        None => ctx.load_top(path),
+    };
     ctx.finish(result, options)
 }
 
 pub struct LoadContext {
+    /// Where every file is read from.
+    files: Arc<dyn FileSource>,
     pub scene: Scene,
     pub sources: SourceMap,
     pub diags: Diagnostics,
@@ -106,8 +124,9 @@ pub struct LoadContext {
 }
 
 impl LoadContext {
-    fn new(path: &Path) -> LoadContext {
+    fn new(path: &Path, files: Arc<dyn FileSource>) -> LoadContext {
         LoadContext {
+            files,
             scene: Scene::new(Format::RayA2),
             sources: SourceMap::default(),
             diags: Diagnostics::default(),
@@ -141,7 +160,7 @@ impl LoadContext {
     }
 
     fn load_top(&mut self, path: &Path) -> Result<Scene, Diagnostic> {
-        let bytes = read_file(path)?;
+        let bytes = self.read_file(path)?;
         self.load_top_bytes(path, bytes)
     }
 
@@ -153,7 +172,7 @@ impl LoadContext {
             role: FileRole::Scene(format),
             bytes: bytes.len() as u64,
         });
-        self.stack.push((canonical(path), format));
+        self.stack.push((self.files.canonical(path), format));
         let file = self.sources.add(path.to_path_buf(), bytes);
         let part = self.read_part(format, file, Role::TopLevel)?;
         self.stack.pop();
@@ -226,13 +245,13 @@ impl LoadContext {
     pub fn resolve(&self, name: &str, including: FileId) -> Option<PathBuf> {
         let name = Path::new(name);
         if name.is_absolute() {
-            return name.exists().then(|| name.to_path_buf());
+            return self.files.is_file(name).then(|| name.to_path_buf());
         }
         let here = parent_dir(&self.sources.file(including).path);
         [here, self.top_dir.clone(), PathBuf::from(".")]
             .into_iter()
             .map(|dir| dir.join(name))
-            .find(|p| p.is_file())
+            .find(|p| self.files.is_file(p))
     }
 
     fn resolve_or_error(
@@ -261,7 +280,7 @@ impl LoadContext {
         including: FileId,
     ) -> Result<SubsceneId, Diagnostic> {
         let path = self.resolve_or_error(name, span, including, "included file")?;
-        let key = canonical(&path);
+        let key = self.files.canonical(&path);
         if let Some(at) = self.stack.iter().position(|(p, _)| *p == key) {
             let chain: Vec<String> = self.stack[at..]
                 .iter()
@@ -275,7 +294,7 @@ impl LoadContext {
         if self.stack.len() > 64 {
             return Err(Diagnostic::error(span, "includes nested more than 64 deep"));
         }
-        let bytes = read_file(&path).map_err(|mut e| {
+        let bytes = self.read_file(&path).map_err(|mut e| {
             e.span = Some(span);
             e
         })?;
@@ -325,16 +344,19 @@ impl LoadContext {
                 });
             }
         };
-        let key = canonical(&path);
+        let key = self.files.canonical(&path);
         if let Some(&id) = self.textures.get(&key) {
             return id;
         }
-        let image = match texture_file::decode(&path) {
-            Ok(img) => {
+        let decoded = self.read_bytes(&path).and_then(|bytes| {
+            texture_file::decode(&bytes, &path).map(|image| (image, bytes.len() as u64))
+        });
+        let image = match decoded {
+            Ok((img, bytes)) => {
                 self.scene.files.push(LoadedFile {
                     path: path.clone(),
                     role: FileRole::Texture,
-                    bytes: std::fs::metadata(&path).map_or(0, |m| m.len()),
+                    bytes,
                 });
                 Some(Arc::new(img))
             }
@@ -362,7 +384,7 @@ impl LoadContext {
         including: FileId,
     ) -> Result<AnimationId, Diagnostic> {
         let path = self.resolve_or_error(name, span, including, "key-frame file")?;
-        let bytes = read_file(&path).map_err(|mut e| {
+        let bytes = self.read_file(&path).map_err(|mut e| {
             e.span = Some(span);
             e
         })?;
@@ -385,26 +407,40 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
-fn canonical(path: &Path) -> PathBuf {
-    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
-}
+impl LoadContext {
+    /// Whether the file source has a file at `path`.
+    pub(crate) fn is_file(&self, path: &Path) -> bool {
+        self.files.is_file(path)
+    }
 
-fn read_file(path: &Path) -> Result<Arc<[u8]>, Diagnostic> {
-    let meta = std::fs::metadata(path)
-        .map_err(|e| Diagnostic::file_error(path, format!("cannot read: {e}")))?;
-    if meta.is_dir() {
-        return Err(Diagnostic::file_error(
-            path,
-            "is a directory, not a scene file",
-        ));
+    /// The file source's one name for `path` (see `FileSource::canonical`).
+    pub(crate) fn canonical(&self, path: &Path) -> PathBuf {
+        self.files.canonical(path)
     }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(Diagnostic::file_error(
-            path,
-            format!("file is {} bytes, more than the 4 GiB limit", meta.len()),
-        ));
+
+    /// The bytes of a resolved file, straight from the file source.
+    pub(crate) fn read_raw(&self, path: &Path) -> std::io::Result<Arc<[u8]>> {
+        self.files.read(path)
     }
-    std::fs::read(path)
-        .map(Arc::from)
-        .map_err(|e| Diagnostic::file_error(path, format!("cannot read: {e}")))
+
+    /// The bytes of a file that was resolved to `path`, the size limit
+    /// checked before reading; the error says why.
+    fn read_bytes(&self, path: &Path) -> Result<Arc<[u8]>, String> {
+        let size = self.files.size(path).map_err(|e| match e.kind() {
+            std::io::ErrorKind::IsADirectory => "is a directory, not a scene file".to_string(),
+            _ => format!("cannot read: {e}"),
+        })?;
+        if size > MAX_FILE_BYTES {
+            return Err(format!("file is {size} bytes, more than the 4 GiB limit"));
+        }
+        self.files
+            .read(path)
+            .map_err(|e| format!("cannot read: {e}"))
+    }
+
+    /// `read_bytes` of a scene, MTL or key-frame file, as a diagnostic.
+    fn read_file(&self, path: &Path) -> Result<Arc<[u8]>, Diagnostic> {
+        self.read_bytes(path)
+            .map_err(|why| Diagnostic::file_error(path, why))
+    }
 }

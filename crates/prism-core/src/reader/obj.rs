@@ -103,7 +103,7 @@ fn load_library(
             library.error = Some("not found".into());
             Err(tobj::LoadError::OpenFileFailed)
         }
-        Some(path) => match std::fs::read(&path) {
+        Some(path) => match ctx.read_raw(&path) {
             Err(e) => {
                 library.error = Some(format!("cannot be read: {e}"));
                 Err(tobj::LoadError::ReadError)
@@ -124,7 +124,7 @@ fn load_library(
                         Err(tobj::LoadError::MaterialParseError)
                     }
                 };
-                library.found = Some((path, Arc::from(data)));
+                library.found = Some((path, data));
                 result
             }
         },

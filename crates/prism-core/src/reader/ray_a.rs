@@ -401,9 +401,8 @@ pub(super) fn locate<'n>(
         .take(4)
         .filter(|dir| !dir.as_os_str().is_empty())
         .map(|dir| dir.join(name))
-        .find(|p| p.is_file())
-        .and_then(|p| std::path::absolute(p).ok())
-        .and_then(|p| p.to_str().map(str::to_owned));
+        .find(|p| ctx.is_file(p))
+        .and_then(|p| ctx.canonical(&p).to_str().map(str::to_owned));
     match found {
         Some(path) => {
             ctx.warn(

@@ -1121,7 +1121,7 @@ fn plural(n: usize) -> &'static str {
 mod tests {
     use super::*;
     use crate::scene::Animation;
-    use crate::test_util::temp_dir;
+    use crate::test_util::{shared_path, temp_dir};
     use std::path::{Path, PathBuf};
     use std::sync::Arc;
 
@@ -1177,7 +1177,7 @@ mod tests {
     }
 
     fn parse_with(path: &Path, text: &str, setup: impl FnOnce(&mut Reader)) -> Parsed {
-        let mut ctx = LoadContext::new(path);
+        let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
         let file = ctx
             .sources
             .add(path.to_path_buf(), Arc::from(text.as_bytes()));
@@ -1991,10 +1991,12 @@ mod tests {
         );
     }
 
-    fn corpus_file(name: &str) -> Option<PathBuf> {
-        let path = Path::new("/work/shared/scenes/public/aarxa__RayForge-CPP-Ray-Tracing-Engine")
-            .join(name);
-        path.exists().then_some(path)
+    /// A file of the course whose dialect-c scenes the tests below load
+    /// (fails when the shared folder or the file is missing).
+    fn corpus_file(name: &str) -> PathBuf {
+        shared_path(&format!(
+            "scenes/public/aarxa__RayForge-CPP-Ray-Tracing-Engine/{name}"
+        ))
     }
 
     fn load_ok(path: &Path) -> crate::Scene {
@@ -2007,9 +2009,7 @@ mod tests {
 
     #[test]
     fn course_test_ray_loads_as_written() {
-        let Some(path) = corpus_file("test.ray") else {
-            return;
-        };
+        let path = corpus_file("test.ray");
         let scene = load_ok(&path);
         let camera = scene.camera.unwrap();
         assert_eq!(camera.half_angle, 0.523 / 2.0);
@@ -2046,9 +2046,7 @@ mod tests {
 
     #[test]
     fn course_dog_is_one_batch_of_3220_triangles() {
-        let Some(path) = corpus_file("_dog.ray") else {
-            return;
-        };
+        let path = corpus_file("_dog.ray");
         let scene = load_ok(&path);
         let Node::Group { children, .. } = &scene.root else {
             panic!()
@@ -2068,12 +2066,7 @@ mod tests {
     #[test]
     #[ignore]
     fn corpus() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/scenes/public");
-        let root = if root.exists() {
-            root
-        } else {
-            PathBuf::from("/work/shared/scenes/public")
-        };
+        let root = shared_path("scenes/public");
         let index = std::fs::read_to_string(root.join("PROVENANCE.md")).unwrap();
         let mut repo = String::new();
         for line in index.lines() {

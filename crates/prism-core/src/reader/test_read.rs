@@ -18,7 +18,7 @@ pub fn read_text(
     text: &str,
     reader: impl FnOnce(&mut LoadContext, FileId) -> Result<Part, Diagnostic>,
 ) -> Read {
-    let mut ctx = LoadContext::new(path);
+    let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
     let file = ctx
         .sources
         .add(path.to_path_buf(), Arc::from(text.as_bytes()));

@@ -1,18 +1,16 @@
 //! The Whitted renderer of SPEC sections 1, 3, 4 and 5.
 //!
-//! ```text
-//! let world = World::build(&scene, time)?;
-//! let out = render::render(&scene, &world, &RenderOptions::default(), &|done, total| ...)?;
-//! render::output::write(Path::new("out.png"), &out.image)?;
-//! ```
+//! Front ends go through [`crate::pipeline`], which loads the scene, builds
+//! the world and calls [`render`].
 //!
-//! The image is cut into 16×16 tiles rendered in parallel on a rayon pool of
-//! `threads` workers. Every pixel's samples come from a generator seeded by
+//! The image is cut into 16×16 tiles rendered in parallel on a rayon pool
+//! (or one after another on the caller's thread, [`Execution`]). Every pixel's samples come from a generator seeded by
 //! the pixel's coordinates, and each pixel is computed by one thread in a
 //! fixed order, so the bytes are the same for every thread count.
 
 pub mod aov;
 pub mod camera;
+pub mod control;
 pub mod default_scene;
 pub mod film;
 pub mod integrator;
@@ -27,14 +25,14 @@ pub mod texture;
 
 pub use aov::Aov;
 pub use camera::CameraRays;
+pub use control::{CancelToken, Control};
 pub use film::Film;
-pub use options::RenderOptions;
+pub use options::{Execution, RenderOptions};
 pub use stats::RayStats;
 
-use crate::diagnostics::Diagnostic;
+use crate::error::Error;
 use crate::geometry::{PacketSimd, World};
 use crate::scene::{Color, Scene};
-use camera::render_error;
 use glam::Vec2;
 use integrator::{Occluders, PixelState, Whitted};
 use rayon::prelude::*;
@@ -65,27 +63,22 @@ pub struct Rendered {
 
 /// Renders `scene` (flattened into `world`) with `options`. The camera is
 /// the scene's, or when it has none the automatic mesh camera of SPEC 6
-/// ([`mesh_view::auto_camera`]) framing `world.bounds()`. `progress` is
-/// called after each tile with (pixels done, pixels in the image), from the
-/// worker threads.
+/// ([`mesh_view::auto_camera`]) framing `world.bounds()`. `control`'s
+/// progress is called after each tile; its cancel token is checked before
+/// each, and a cancelled render returns [`Error::Cancelled`], no image.
 pub fn render(
     scene: &Scene,
     world: &World,
     options: &RenderOptions,
-    progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<Rendered, Diagnostic> {
-    options.validate()?;
+    control: &Control,
+) -> Result<Rendered, Error> {
+    options.validate().map_err(Error::from_render)?;
     let (width, height) = (options.width, options.height);
     let camera = scene
         .camera
         .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
-    let rays = CameraRays::new(&camera, width, height)?;
+    let rays = CameraRays::new(&camera, width, height).map_err(Error::from_render)?;
     let tracer = Whitted::new(scene, world, options);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads.unwrap_or(0))
-        .stack_size(WORKER_STACK)
-        .build()
-        .map_err(|e| render_error(format!("cannot start the render threads: {e}")))?;
 
     let image = Mutex::new(Film::new(width, height));
     let aov = Mutex::new(options.aov.map(|_| Film::new(width, height)));
@@ -98,27 +91,47 @@ pub fn render(
         options,
     };
     let tiles: Vec<Tile> = tiles(width, height).collect();
-    let stats = pool.install(|| {
-        tiles
-            .par_iter()
-            // Every tile a job of its own that an idle thread can steal:
-            // rayon's default stops splitting after a few halvings and
-            // renders the rest of a range in one go, so a thread that is
-            // slowed (costly glass tiles, or a vCPU the host takes away)
-            // left the other idle for up to a third of a render.
-            .with_max_len(1)
-            .map(|&tile| {
-                let out = job.render(tile);
-                store(&image, tile, &out.pixels);
-                if let Some(film) = lock(&aov).as_mut() {
-                    copy_tile(film, tile, &out.aov);
-                }
-                let now = done.fetch_add(tile.pixels(), Ordering::Relaxed) + tile.pixels();
-                progress(now, total);
-                out.stats
+    // `None` for a tile skipped because the render was cancelled.
+    let render_tile = |&tile: &Tile| {
+        if control.cancelled() {
+            return None;
+        }
+        let out = job.render(tile);
+        store(&image, tile, &out.pixels);
+        if let Some(film) = lock(&aov).as_mut() {
+            copy_tile(film, tile, &out.aov);
+        }
+        let now = done.fetch_add(tile.pixels(), Ordering::Relaxed) + tile.pixels();
+        (control.progress)(now, total);
+        Some(out.stats)
+    };
+    let stats = match options.execution {
+        Execution::CallerThread => tiles.iter().map(render_tile).sum::<Option<RayStats>>(),
+        Execution::Pool { threads } => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .stack_size(WORKER_STACK)
+                .build()
+                .map_err(|e| Error::Render {
+                    message: format!("cannot start the render threads: {e}"),
+                    notes: Vec::new(),
+                })?;
+            pool.install(|| {
+                tiles
+                    .par_iter()
+                    // Every tile a job of its own that an idle thread can
+                    // steal: rayon's default stops splitting after a few
+                    // halvings and renders the rest of a range in one go,
+                    // so a thread that is slowed (costly glass tiles, or a
+                    // vCPU the host takes away) left the other idle for up
+                    // to a third of a render.
+                    .with_max_len(1)
+                    .map(render_tile)
+                    .sum::<Option<RayStats>>()
             })
-            .sum::<RayStats>()
-    });
+        }
+    };
+    let stats = stats.ok_or(Error::Cancelled)?;
     Ok(Rendered {
         image: image.into_inner().unwrap_or_else(|e| e.into_inner()),
         aov: aov.into_inner().unwrap_or_else(|e| e.into_inner()),

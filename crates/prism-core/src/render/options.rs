@@ -22,12 +22,34 @@ pub struct RenderOptions {
     /// Shadow rays per sphere light and shaded point; 1 aims at the centre
     /// (a hard shadow).
     pub light_samples: u32,
-    /// Worker threads; `None` uses one per core.
-    pub threads: Option<usize>,
+    /// Which threads render the tiles.
+    pub execution: Execution,
     /// Also produce this auxiliary image.
     pub aov: Option<Aov>,
     /// Largest number of bytes the render may allocate for images.
     pub memory_limit: u64,
+}
+
+/// Which threads render a frame's tiles. Either way the image is the same
+/// bytes (SPEC 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Execution {
+    /// A pool of worker threads started for the render, `threads` of them,
+    /// or one per core when `None`.
+    Pool {
+        /// Worker count (at least 1).
+        threads: Option<usize>,
+    },
+    /// The calling thread alone, tile after tile, with no pool (a browser's
+    /// worker, a caller that runs its own threads). The recursion then runs
+    /// on the caller's stack: a few kilobytes per level of depth.
+    CallerThread,
+}
+
+impl Default for Execution {
+    fn default() -> Self {
+        Execution::Pool { threads: None }
+    }
 }
 
 /// Deepest recursion allowed: every level is a stack frame of the tracer.
@@ -52,7 +74,7 @@ impl Default for RenderOptions {
             cutoff: 1e-4,
             shadows: true,
             light_samples: 1,
-            threads: None,
+            execution: Execution::default(),
             aov: None,
             memory_limit: DEFAULT_MEMORY_LIMIT,
         }
@@ -112,7 +134,7 @@ impl RenderOptions {
                 self.cutoff
             )));
         }
-        if self.threads == Some(0) {
+        if self.execution == (Execution::Pool { threads: Some(0) }) {
             return Err(render_error("the thread count must be at least 1"));
         }
         Ok(())
@@ -195,7 +217,7 @@ mod tests {
                 ..Default::default()
             },
             RenderOptions {
-                threads: Some(0),
+                execution: Execution::Pool { threads: Some(0) },
                 ..Default::default()
             },
             RenderOptions {

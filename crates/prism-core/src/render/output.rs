@@ -1,5 +1,7 @@
 //! Image files (SPEC section 5): the format comes from the file extension;
-//! every file is written completely or not at all.
+//! the bytes are made here, and whoever writes them to disk writes them
+//! completely or not at all (the `prism` command writes a temporary file and
+//! renames it).
 //!
 //! * `.png` (also a path without an extension), `.ppm` (binary P6), `.bmp`:
 //!   8 bits per channel by [`super::film::quantize`];
@@ -13,9 +15,8 @@
 use super::aov::{to_displayable, Aov};
 use super::film::Film;
 use image::ImageEncoder;
-use std::fs;
-use std::io::{self, Cursor, Write};
-use std::path::{Path, PathBuf};
+use std::io::{self, Cursor};
+use std::path::Path;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FileFormat {
@@ -51,22 +52,14 @@ impl FileFormat {
     }
 }
 
-/// Writes the rendered image to `path`.
-pub fn write(path: &Path, film: &Film) -> io::Result<()> {
-    let bytes = encode(film, FileFormat::from_path(path)?)?;
-    write_atomically(path, &bytes)
-}
-
-/// Writes an auxiliary image: raw values to `.pfm`/`.exr`, the
-/// [`to_displayable`] mapping to 8-bit formats.
-pub fn write_aov(path: &Path, film: &Film, aov: Aov) -> io::Result<()> {
-    let format = FileFormat::from_path(path)?;
-    let bytes = if format.is_float() {
-        encode(film, format)?
+/// The bytes of an auxiliary image: raw values in `.pfm`/`.exr`, the
+/// [`to_displayable`] mapping in 8-bit formats.
+pub fn encode_aov(film: &Film, aov: Aov, format: FileFormat) -> io::Result<Vec<u8>> {
+    if format.is_float() {
+        encode(film, format)
     } else {
-        encode(&to_displayable(film, aov), format)?
-    };
-    write_atomically(path, &bytes)
+        encode(&to_displayable(film, aov), format)
+    }
 }
 
 /// The file's bytes.
@@ -122,35 +115,7 @@ fn encode_exr(film: &Film, out: &mut Cursor<Vec<u8>>) -> io::Result<()> {
         .map_err(io::Error::other)
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it over
-/// `path`; on any failure the temporary file is removed and `path` is left
-/// as it was.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let temp = temp_path(path)?;
-    let result = fs::File::create(&temp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.flush()))
-        .and_then(|_| fs::rename(&temp, path));
-    if result.is_err() {
-        let _ = fs::remove_file(&temp);
-    }
-    result
-}
-
-/// `dir/.name.<pid>.tmp` for `dir/name`.
-fn temp_path(path: &Path) -> io::Result<PathBuf> {
-    let name = path.file_name().ok_or_else(|| {
-        io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("`{}` does not name a file", path.display()),
-        )
-    })?;
-    let mut temp = std::ffi::OsString::from(".");
-    temp.push(name);
-    temp.push(format!(".{}.tmp", std::process::id()));
-    Ok(path.with_file_name(temp))
-}
-
-/// Reads a PFM file written by [`write()`] (colour `PF`, either byte order).
+/// Reads a PFM file made by [`encode`] (colour `PF`, either byte order).
 pub fn decode_pfm(bytes: &[u8]) -> Result<Film, String> {
     let mut fields = Vec::new();
     let mut at = 0;
@@ -210,7 +175,6 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<Film, String> {
 mod tests {
     use super::*;
     use crate::scene::Color;
-    use crate::test_util::temp_dir;
 
     /// 2×2, unclamped values, top row distinct from the bottom one.
     fn film() -> Film {
@@ -250,9 +214,11 @@ mod tests {
 
     #[test]
     fn exr_round_trip_keeps_raw_values() {
-        let dir = temp_dir("output-exr");
+        let bytes = encode(&film(), FileFormat::Exr).unwrap();
+        // The reader takes a path; the bytes go through a temporary file.
+        let dir = crate::test_util::temp_dir("output-exr");
         let path = dir.join("f.exr");
-        write(&path, &film()).unwrap();
+        std::fs::write(&path, &bytes).unwrap();
         let read = exr::prelude::read_first_rgba_layer_from_file(
             &path,
             |res, _| vec![Color::ZERO; res.width() * res.height()],
@@ -266,61 +232,29 @@ mod tests {
 
     #[test]
     fn eight_bit_formats_decode_to_the_quantised_bytes() {
-        let dir = temp_dir("output-8bit");
         let expect = film().to_rgb8();
         // (1.5, -0.25, 0.5) -> (255, 0, 128); (0.125, 0.25, 1e-6) -> (32, 64, 0).
         assert_eq!(&expect[0..3], &[255, 0, 128]);
         assert_eq!(&expect[9..12], &[32, 64, 0]);
-        for ext in ["png", "ppm", "bmp"] {
-            let path = dir.join(format!("f.{ext}"));
-            write(&path, &film()).unwrap();
-            let img = image::open(&path).unwrap().to_rgb8();
-            assert_eq!(img.as_raw(), &expect, "{ext}");
+        for format in [FileFormat::Png, FileFormat::Ppm, FileFormat::Bmp] {
+            let bytes = encode(&film(), format).unwrap();
+            let img = image::load_from_memory(&bytes).unwrap().to_rgb8();
+            assert_eq!(img.as_raw(), &expect, "{format:?}");
         }
-        assert!(fs::read(dir.join("f.ppm")).unwrap().starts_with(b"P6"));
-    }
-
-    #[test]
-    fn failed_write_leaves_no_file() {
-        let dir = temp_dir("output-atomic");
-        // The target is an existing directory: the rename fails after the
-        // temporary file was written; neither the temporary nor a partial
-        // image may remain.
-        let target = dir.join("out.png");
-        fs::create_dir(&target).unwrap();
-        assert!(write(&target, &film()).is_err());
-        let names: Vec<_> = fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("out.png")]);
-        assert!(target.is_dir());
-        // A missing folder: nothing is created.
-        let missing = dir.join("no/such/dir/out.png");
-        assert!(write(&missing, &film()).is_err());
-        assert!(!dir.join("no").exists());
-        // An existing file is replaced only on success.
-        let kept = dir.join("kept.pfm");
-        fs::write(&kept, b"old").unwrap();
-        assert!(write(&dir.join("kept.xyz"), &film()).is_err());
-        assert_eq!(fs::read(&kept).unwrap(), b"old");
-        write(&kept, &film()).unwrap();
-        assert_eq!(decode_pfm(&fs::read(&kept).unwrap()).unwrap(), film());
+        assert!(encode(&film(), FileFormat::Ppm).unwrap().starts_with(b"P6"));
     }
 
     #[test]
     fn aov_files_are_raw_or_displayable() {
-        let dir = temp_dir("output-aov");
         let depth = Film {
             width: 2,
             height: 1,
             pixels: vec![Color::splat(1.0), Color::splat(f32::INFINITY)],
         };
-        write_aov(&dir.join("d.pfm"), &depth, Aov::Depth).unwrap();
-        let raw = decode_pfm(&fs::read(dir.join("d.pfm")).unwrap()).unwrap();
-        assert_eq!(raw, depth);
-        write_aov(&dir.join("d.png"), &depth, Aov::Depth).unwrap();
-        let shown = image::open(dir.join("d.png")).unwrap().to_rgb8();
+        let pfm = encode_aov(&depth, Aov::Depth, FileFormat::Pfm).unwrap();
+        assert_eq!(decode_pfm(&pfm).unwrap(), depth);
+        let png = encode_aov(&depth, Aov::Depth, FileFormat::Png).unwrap();
+        let shown = image::load_from_memory(&png).unwrap().to_rgb8();
         // One finite depth: white; the miss: black.
         assert_eq!(shown.as_raw(), &[255, 255, 255, 0, 0, 0]);
     }

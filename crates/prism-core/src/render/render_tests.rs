@@ -90,14 +90,14 @@ fn options(width: u32, height: u32) -> RenderOptions {
     RenderOptions {
         width,
         height,
-        threads: Some(1),
+        execution: Execution::Pool { threads: Some(1) },
         ..Default::default()
     }
 }
 
 fn run(scene: &Scene, o: &RenderOptions) -> Rendered {
     let world = World::build(scene, 0.0).expect("world");
-    render(scene, &world, o, &|_, _| {}).expect("render")
+    render(scene, &world, o, &Control::default()).expect("render")
 }
 
 fn close(a: Color, b: Color) -> bool {
@@ -325,7 +325,7 @@ fn same_bytes_for_any_thread_count() {
     let two = run(
         &s,
         &RenderOptions {
-            threads: Some(2),
+            execution: Execution::Pool { threads: Some(2) },
             ..o.clone()
         },
     );
@@ -340,7 +340,7 @@ fn one_sample_is_the_pixel_centre() {
     let s = default_scene::default_scene();
     let world = World::build(&s, 0.0).unwrap();
     let o = options(8, 6);
-    let out = render(&s, &world, &o, &|_, _| {}).unwrap();
+    let out = render(&s, &world, &o, &Control::default()).unwrap();
     let rays = CameraRays::new(s.camera.as_ref().unwrap(), 8, 6).unwrap();
     let tracer = Whitted::new(&s, &world, &o);
     for (x, y) in [(0, 0), (3, 2), (7, 5)] {
@@ -463,14 +463,18 @@ fn progress_reaches_the_pixel_count() {
     let last = std::sync::atomic::AtomicU64::new(0);
     let o = RenderOptions {
         depth: 0,
-        threads: Some(2),
+        execution: Execution::Pool { threads: Some(2) },
         ..options(40, 20)
     };
-    render(&s, &world, &o, &|done, total| {
+    let progress = |done, total| {
         assert_eq!(total, 800);
         last.fetch_max(done, std::sync::atomic::Ordering::Relaxed);
-    })
-    .unwrap();
+    };
+    let control = Control {
+        progress: &progress,
+        cancel: None,
+    };
+    render(&s, &world, &o, &control).unwrap();
     assert_eq!(last.into_inner(), 800);
 }
 
@@ -488,7 +492,7 @@ fn a_stalled_thread_keeps_no_tiles_from_the_others() {
     let world = World::build(&s, 0.0).unwrap();
     let o = RenderOptions {
         depth: 0,
-        threads: Some(2),
+        execution: Execution::Pool { threads: Some(2) },
         ..options(256, 256)
     };
     let tile = (TILE * TILE) as u64;
@@ -497,7 +501,7 @@ fn a_stalled_thread_keeps_no_tiles_from_the_others() {
         AtomicBool::new(false),
         AtomicBool::new(false),
     );
-    render(&s, &world, &o, &|now, total| {
+    let progress = |now, total| {
         done.fetch_max(now, Ordering::SeqCst);
         if stalled.swap(true, Ordering::SeqCst) {
             return;
@@ -513,8 +517,12 @@ fn a_stalled_thread_keeps_no_tiles_from_the_others() {
             done.load(Ordering::SeqCst) >= total - tile,
             Ordering::SeqCst,
         );
-    })
-    .unwrap();
+    };
+    let control = Control {
+        progress: &progress,
+        cancel: None,
+    };
+    render(&s, &world, &o, &control).unwrap();
     assert!(
         others_finished.into_inner(),
         "the other thread ran out of tiles it could take"
@@ -569,11 +577,11 @@ fn releasing_the_geometry_after_the_build_changes_no_pixel() {
     let mut s = default_scene::default_scene();
     let o = options(40, 30);
     let world = World::build(&s, 0.0).expect("world");
-    let before = render(&s, &world, &o, &|_, _| {}).expect("render");
+    let before = render(&s, &world, &o, &Control::default()).expect("render");
     let held = s.memory_bytes();
     s.release_geometry();
     assert!(s.meshes.is_empty() && s.memory_bytes() < held);
-    let after = render(&s, &world, &o, &|_, _| {}).expect("render");
+    let after = render(&s, &world, &o, &Control::default()).expect("render");
     assert_eq!(before.image, after.image);
     assert_eq!(before.stats, after.stats);
 }
@@ -598,7 +606,7 @@ fn packets_of_camera_rays_give_the_pixels_of_single_rays() {
         light_samples: 3,
         ..options(37, 23)
     };
-    let out = render(&s, &world, &o, &|_, _| {}).unwrap();
+    let out = render(&s, &world, &o, &Control::default()).unwrap();
     let rays = CameraRays::new(s.camera.as_ref().unwrap(), 37, 23).unwrap();
     let tracer = Whitted::new(&s, &world, &o);
     let mut stats = RayStats::default();

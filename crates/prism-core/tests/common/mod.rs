@@ -65,13 +65,14 @@ pub fn scene_files() -> Vec<PathBuf> {
 /// channel, or stores it when `PRISM_BLESS=1`. On a mismatch the actual
 /// image goes to the temp folder.
 pub fn check_golden(folder: &str, name: &str, film: &prism_core::render::Film) {
-    use prism_core::render::output;
+    use prism_core::render::output::{encode, FileFormat};
+    let png = || encode(film, FileFormat::Png).expect("encode a PNG");
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
         .join(folder)
         .join(format!("{name}.png"));
     if std::env::var("PRISM_BLESS").as_deref() == Ok("1") {
-        output::write(&path, film).expect("write golden image");
+        std::fs::write(&path, png()).expect("write golden image");
         return;
     }
     let expected = image::open(&path)
@@ -102,7 +103,7 @@ pub fn check_golden(folder: &str, name: &str, film: &prism_core::render::Film) {
     if off > 0 {
         let dump = std::env::temp_dir()
             .join(format!("prism-golden-{folder}-{name}.png").replace('/', "-"));
-        let _ = output::write(&dump, film);
+        let _ = std::fs::write(&dump, png());
         let px = worst.1 / 3;
         panic!(
             "{name}: {off} channels differ by more than 1 level; worst {} at pixel ({}, {}); actual image in {}",

@@ -1,4 +1,4 @@
-//! Deterministic xorshift numbers for the accel tests.
+//! Deterministic xorshift numbers for the tests of `kernels` and `accel`.
 
 use glam::Vec3;
 

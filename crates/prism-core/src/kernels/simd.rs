@@ -4,13 +4,12 @@
 //! plain Rust; `Avx2` uses `std::arch` and is chosen at run time. Both
 //! perform the same IEEE operations in the same order (no fused
 //! multiply-add), so they return bit-identical results, and the triangle
-//! test is bit-identical to the scalar `geometry::triangle::intersect_edges`.
+//! test is bit-identical to the scalar `triangle::intersect_edges`.
 //! `RayLanesKernel` adds the packets' leaf test: one triangle against
 //! sixteen rays in the lanes, with the same arithmetic per (ray, triangle).
 
-use crate::geometry::intersect_triangle_edges;
+use super::triangle::intersect_edges;
 use glam::Vec3;
-use std::sync::atomic::{AtomicU8, Ordering};
 
 pub const LANES: usize = 8;
 
@@ -150,7 +149,7 @@ impl Kernel for Portable {
     fn triangles(tris: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
         let mut mask = 0;
         for i in 0..LANES {
-            if let Some(hit) = intersect_triangle_edges(o, d, tris.lane(i), t_max) {
+            if let Some(hit) = intersect_edges(o, d, tris.lane(i), t_max) {
                 out.t[i] = hit.t;
                 out.alpha[i] = hit.alpha;
                 out.beta[i] = hit.beta;
@@ -174,12 +173,23 @@ mod avx2 {
     /// `is_x86_feature_detected!` said so (see `Bvh::closest`).
     pub struct Avx2;
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     unsafe fn load(a: &[f32; LANES]) -> __m256 {
         _mm256_loadu_ps(a.as_ptr())
     }
 
     /// `a × b` per lane, in `Vec3::cross` order.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(super) unsafe fn cross(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
         [
@@ -190,6 +200,12 @@ mod avx2 {
     }
 
     /// `a · b` per lane, in `Vec3::dot` order.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(super) unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
         _mm256_add_ps(
@@ -198,6 +214,11 @@ mod avx2 {
         )
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(super) unsafe fn sub(a: [__m256; 3], b: [__m256; 3]) -> [__m256; 3] {
         [
@@ -207,6 +228,11 @@ mod avx2 {
         ]
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(super) unsafe fn splat(v: Vec3) -> [__m256; 3] {
         [
@@ -216,10 +242,16 @@ mod avx2 {
         ]
     }
 
-    /// The steps of `geometry::intersect_triangle_edges`, eight (ray, triangle)
+    /// The steps of `triangle::intersect_edges`, eight (ray, triangle)
     /// pairs per instruction: rays `o + t·d` against triangles of corner
     /// `v1` and edges `e1`, `e2`. Returns the lanes hit at `0 < t < limit`
     /// (a bit mask) and every lane's `t`, `alpha`, `beta`.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
     #[inline(always)]
     pub(super) unsafe fn moller_trumbore(
         o: [__m256; 3],
@@ -367,7 +399,7 @@ pub struct BestHits16 {
 
 /// The packet's leaf test: one triangle against sixteen rays in the
 /// lanes. Per (ray, triangle) it performs the IEEE operations of
-/// `geometry::intersect_triangle_edges` in the same order (no fused
+/// `triangle::intersect_edges` in the same order (no fused
 /// multiply-add), so every kernel, and the single-ray ones, agree bit for bit.
 pub trait RayLanesKernel: Kernel {
     /// Bit `r` set when ray `r`, one of the bits of `test`, hits the
@@ -425,7 +457,7 @@ impl RayLanesKernel for Portable {
         for r in (0..RAYS).filter(|r| test >> r & 1 == 1) {
             let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
             let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
-            if let Some(hit) = intersect_triangle_edges(o, d, tri, limit[r]) {
+            if let Some(hit) = intersect_edges(o, d, tri, limit[r]) {
                 out.t[r] = hit.t;
                 out.alpha[r] = hit.alpha;
                 out.beta[r] = hit.beta;
@@ -466,7 +498,15 @@ mod ray_lanes {
     }
 
     /// Rays `at..at + 8` against one triangle (the steps of
-    /// `geometry::intersect_triangle`, eight rays per instruction).
+    /// `triangle::intersect`, eight rays per instruction).
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
+    /// `at + LANES <= RAYS` (`at` is 0 or 8): the loads and stores of lanes
+    /// `at..at + 8` are not bounds-checked.
     #[inline(always)]
     unsafe fn half_rays(
         rays: &Rays16,
@@ -490,6 +530,14 @@ mod ray_lanes {
     }
 
     /// Lanes `at..at + 8` of three sixteen-float arrays.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA: call it only from functions compiled
+    /// with `#[target_feature(enable = "avx2,fma")]`, entered after `has_avx2`
+    /// (`is_x86_feature_detected!`) returned `true`.
+    /// `at + LANES <= RAYS`: the loads of lanes `at..at + 8` are not
+    /// bounds-checked.
     #[inline(always)]
     unsafe fn load3_8(v: &[[f32; RAYS]; 3], at: usize) -> [__m256; 3] {
         [
@@ -500,53 +548,66 @@ mod ray_lanes {
     }
 }
 
-/// Whether the AVX2 kernels can run here: detected once, then one load
-/// (every query asks two or three times, and `std`'s cache takes a load and
-/// two tests per feature).
-#[inline]
-pub fn has_avx2() -> bool {
-    match AVX2.load(Ordering::Relaxed) {
-        YES => true,
-        NO => false,
-        _ => detect_avx2(),
-    }
-}
-
-const NO: u8 = 0;
-const YES: u8 = 1;
-/// `NO`, `YES`, or any other value until the first detection.
-static AVX2: AtomicU8 = AtomicU8::new(u8::MAX);
-
-#[cold]
-fn detect_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    let found = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma");
-    #[cfg(not(target_arch = "x86_64"))]
-    let found = false;
-    AVX2.store(if found { YES } else { NO }, Ordering::Relaxed);
-    found
-}
-
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::accel::test_rng::Rng;
-    use crate::geometry::intersect_triangle;
+    use crate::kernels::cpu::has_avx2;
+    use crate::kernels::test_rng::Rng;
+    use crate::kernels::triangle::intersect as intersect_triangle;
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx_boxes(b: &Boxes8, r: &RayBoxes, t_max: f32, near: &mut [f32; LANES]) -> u32 {
         Avx2::boxes(b, &Avx2::ray(r), t_max, near)
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx_tris(c: &Triangles8, o: Vec3, d: Vec3, t_max: f32, out: &mut TriLanes) -> u32 {
         Avx2::triangles(c, o, d, t_max, out)
     }
 
+    /// The slab test of box `lane` written out on its own (planes chosen by
+    /// the direction's sign, NaN distances ignored), the reference the
+    /// portable kernel is held to when no AVX2 kernel can run.
+    fn scalar_box(b: &Boxes8, lane: usize, o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
+        let (mut t_near, mut t_far) = (0.0f32, t_max);
+        for axis in 0..3 {
+            let inv = 1.0 / d[axis];
+            let (lo, hi) = (b.b[2 * axis][lane], b.b[2 * axis + 1][lane]);
+            let (first, second) = if inv.is_sign_negative() {
+                (hi, lo)
+            } else {
+                (lo, hi)
+            };
+            let n = (first - o[axis]) * inv;
+            let f = (second - o[axis]) * inv;
+            if n > t_near {
+                t_near = n;
+            }
+            if f < t_far {
+                t_far = f;
+            }
+        }
+        (t_near <= t_far * FAR_SCALE).then_some(t_near)
+    }
+
+    /// The portable kernels against scalar references (the slab test above,
+    /// `intersect_edges` lane by lane), and the AVX2 kernels against the
+    /// portable ones when the CPU has AVX2 (otherwise said on stderr).
     #[test]
     fn avx2_and_portable_kernels_agree_bit_for_bit() {
-        if !has_avx2() {
-            return;
+        let avx2 = has_avx2();
+        if !avx2 {
+            eprintln!("skipped: CPU lacks AVX2, compared portable and scalar only");
         }
         let mut rng = Rng(0x9E3779B97F4A7C15);
         let (mut box_hits, mut tri_hits) = (0, 0);
@@ -575,29 +636,58 @@ mod tests {
                 }
             }
             let r = RayBoxes::new(o, d);
-            let (mut n1, mut n2) = ([0.0; LANES], [0.0; LANES]);
+            let mut n1 = [0.0; LANES];
             let m1 = Portable::boxes(&boxes, &r, t_max, &mut n1);
-            // SAFETY: AVX2 and FMA were detected above.
-            let m2 = unsafe { avx_boxes(&boxes, &r, t_max, &mut n2) };
-            assert_eq!(m1, m2);
+            for (i, n1) in n1.iter().enumerate() {
+                let want = scalar_box(&boxes, i, o, d, t_max);
+                assert_eq!(m1 >> i & 1 == 1, want.is_some(), "box {i}");
+                if let Some(near) = want {
+                    assert_eq!(n1.to_bits(), near.to_bits(), "box {i}");
+                }
+            }
+            if avx2 {
+                let mut n2 = [0.0; LANES];
+                // SAFETY: AVX2 and FMA were detected above.
+                let m2 = unsafe { avx_boxes(&boxes, &r, t_max, &mut n2) };
+                assert_eq!(m1, m2);
+                for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
+                    assert_eq!(n1[i].to_bits(), n2[i].to_bits());
+                }
+            }
             box_hits += m1.count_ones();
-            for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
-                assert_eq!(n1[i].to_bits(), n2[i].to_bits());
-            }
-            let (mut h1, mut h2) = (TriLanes::default(), TriLanes::default());
+            let bits = |h: &TriLanes, i: usize| [h.t[i], h.alpha[i], h.beta[i]].map(f32::to_bits);
+            let mut h1 = TriLanes::default();
             let m1 = Portable::triangles(&tris, o, d, t_max, &mut h1);
-            // SAFETY: as above.
-            let m2 = unsafe { avx_tris(&tris, o, d, t_max, &mut h2) };
-            assert_eq!(m1, m2);
-            tri_hits += m1.count_ones();
-            for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
-                let bits = |h: &TriLanes| [h.t[i], h.alpha[i], h.beta[i]].map(f32::to_bits);
-                assert_eq!(bits(&h1), bits(&h2));
+            for i in 0..LANES {
+                let row = |k: usize| {
+                    let r = &tris.rows;
+                    Vec3::new(r[3 * k][i], r[3 * k + 1][i], r[3 * k + 2][i])
+                };
+                let want = intersect_edges(o, d, [row(0), row(1), row(2)], t_max);
+                assert_eq!(m1 >> i & 1 == 1, want.is_some(), "triangle {i}");
+                if let Some(w) = want {
+                    assert_eq!(bits(&h1, i), [w.t, w.alpha, w.beta].map(f32::to_bits));
+                }
             }
+            if avx2 {
+                let mut h2 = TriLanes::default();
+                // SAFETY: as above.
+                let m2 = unsafe { avx_tris(&tris, o, d, t_max, &mut h2) };
+                assert_eq!(m1, m2);
+                for i in (0..LANES).filter(|i| m1 >> i & 1 == 1) {
+                    assert_eq!(bits(&h1, i), bits(&h2, i));
+                }
+            }
+            tri_hits += m1.count_ones();
         }
         assert!(box_hits > 5000 && tri_hits > 1000, "{box_hits} {tri_hits}");
     }
 
+    /// # Safety
+    ///
+    /// The CPU must support AVX2 and FMA, the features this function is
+    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
+    /// returned `true`.
     #[target_feature(enable = "avx2,fma")]
     unsafe fn avx_triangle_rays(
         rays: &Rays16,
@@ -614,6 +704,10 @@ mod tests {
     /// its bits.
     #[test]
     fn ray_lanes_kernels_agree_with_the_scalar_test_bit_for_bit() {
+        let avx2 = has_avx2();
+        if !avx2 {
+            eprintln!("skipped: CPU lacks AVX2, compared portable and scalar only");
+        }
         let mut rng = Rng(0xD1B54A32D192ED03);
         let mut hits = 0;
         for round in 0..20000 {
@@ -647,13 +741,11 @@ mod tests {
             };
             let (mut h1, mut h2) = (RayHits16::default(), RayHits16::default());
             let m1 = Portable::triangle_rays(&rays, test, tri, &limit, &mut h1);
-            // SAFETY: AVX2 and FMA were detected.
-            let m2 = if has_avx2() {
-                unsafe { avx_triangle_rays(&rays, test, tri, &limit, &mut h2) }
-            } else {
-                return;
-            };
-            assert_eq!(m1, m2, "round {round}");
+            if avx2 {
+                // SAFETY: AVX2 and FMA were detected.
+                let m2 = unsafe { avx_triangle_rays(&rays, test, tri, &limit, &mut h2) };
+                assert_eq!(m1, m2, "round {round}");
+            }
             for (r, &limit) in limit.iter().enumerate() {
                 let o = Vec3::new(rays.o[0][r], rays.o[1][r], rays.o[2][r]);
                 let d = Vec3::new(rays.d[0][r], rays.d[1][r], rays.d[2][r]);
@@ -664,7 +756,9 @@ mod tests {
                     let bits = |h: &RayHits16| [h.t[r], h.alpha[r], h.beta[r]].map(f32::to_bits);
                     let want = [w.t, w.alpha, w.beta].map(f32::to_bits);
                     assert_eq!(bits(&h1), want);
-                    assert_eq!(bits(&h2), want);
+                    if avx2 {
+                        assert_eq!(bits(&h2), want);
+                    }
                     hits += 1;
                 }
             }
