@@ -15,12 +15,17 @@ pub type FileId = u32;
 /// A byte range inside one source file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Span {
+    /// The file, in the load's [`SourceMap`].
     pub file: FileId,
+    /// Offset of the first byte.
     pub start: u32,
+    /// Offset one past the last byte (`start` for an empty span).
     pub end: u32,
 }
 
 impl Span {
+    /// The bytes `start..end` of `file`; offsets beyond `u32::MAX` are
+    /// clamped, and an `end` before `start` becomes `start`.
     pub fn new(file: FileId, start: usize, end: usize) -> Span {
         let clamp = |v: usize| v.min(u32::MAX as usize) as u32;
         Span {
@@ -31,9 +36,13 @@ impl Span {
     }
 }
 
+/// How bad a [`Diagnostic`] is; errors sort after warnings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Severity {
+    /// The input was read, with something skipped or assumed (an error
+    /// under `--strict`).
     Warning,
+    /// The input cannot be used.
     Error,
 }
 
@@ -50,15 +59,20 @@ impl Severity {
 /// to a whole file or to no file (a missing top-level file, say).
 #[derive(Clone, Debug)]
 pub struct Diagnostic {
+    /// Warning or error.
     pub severity: Severity,
+    /// What is wrong, one line, without the `file:line:col` prefix.
     pub message: String,
+    /// Where in which file, if the problem has a place.
     pub span: Option<Span>,
     /// Path shown when there is no span (e.g. a file that could not be read).
     pub path: Option<PathBuf>,
+    /// Further lines, printed as `= note: …` under the message.
     pub notes: Vec<String>,
 }
 
 impl Diagnostic {
+    /// An error at `span`.
     pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Error,
@@ -69,6 +83,7 @@ impl Diagnostic {
         }
     }
 
+    /// A warning at `span`.
     pub fn warning(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Warning,
@@ -87,6 +102,7 @@ impl Diagnostic {
         }
     }
 
+    /// `self` with `note` added to its notes.
     pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
         self.notes.push(note.into());
         self
@@ -97,7 +113,9 @@ impl Diagnostic {
 /// diagnostics show a byte offset's line lossily. Clones share the bytes.
 #[derive(Clone)]
 pub struct SourceFile {
+    /// The path it was read from, as diagnostics print it.
     pub path: PathBuf,
+    /// Its content, as read.
     pub bytes: Arc<[u8]>,
 }
 
@@ -121,19 +139,23 @@ impl std::fmt::Debug for SourceMap {
 }
 
 impl SourceMap {
+    /// Adds a file and returns the id its spans use.
     pub fn add(&mut self, path: PathBuf, bytes: Arc<[u8]>) -> FileId {
         self.files.push(SourceFile { path, bytes });
         (self.files.len() - 1) as FileId
     }
 
+    /// The file `id`; panics if there is none.
     pub fn file(&self, id: FileId) -> &SourceFile {
         &self.files[id as usize]
     }
 
+    /// How many files it holds.
     pub fn len(&self) -> usize {
         self.files.len()
     }
 
+    /// Whether it holds no file.
     pub fn is_empty(&self) -> bool {
         self.files.is_empty()
     }
@@ -237,13 +259,6 @@ impl Diagnostics {
 
     pub fn warn(&mut self, span: Span, message: impl Into<String>) {
         self.items.push(Diagnostic::warning(span, message));
-    }
-
-    pub fn warnings(&self) -> usize {
-        self.items
-            .iter()
-            .filter(|d| d.severity == Severity::Warning)
-            .count()
     }
 }
 

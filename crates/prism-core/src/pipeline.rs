@@ -7,8 +7,8 @@
 //! 2. give a bare mesh the automatic light of SPEC 6 and apply the
 //!    caller's camera and lights;
 //! 3. build the world at the render time, report shapes with no extent;
-//! 4. render ([`crate::render::render`]), on a pool or the caller's thread,
-//!    with progress and cancellation ([`Control`]).
+//! 4. render (the Whitted renderer of [`crate::render`]), on a pool or the
+//!    caller's thread, with progress and cancellation ([`Control`]).
 //!
 //! ```no_run
 //! use prism_core::pipeline::{render_scene, RenderSettings, SceneInput};
@@ -31,7 +31,7 @@ use crate::error::Error;
 use crate::geometry::World;
 use crate::reader::{load_from, DiskFiles, FileSource, LoadOptions, Loaded, MemoryFiles};
 use crate::render::{
-    self, default_scene, mesh_view, Aov, Control, Execution, Film, RayStats, RenderOptions,
+    self, default_scene, mesh_view, Aov, Control, Execution, Film, RayStats, Region, RenderOptions,
 };
 use crate::scene::{Camera, Light, Scene};
 use std::path::{Path, PathBuf};
@@ -152,6 +152,9 @@ pub struct RenderSettings {
     pub execution: Execution,
     /// Largest number of bytes the images may take.
     pub memory_limit: u64,
+    /// Render only this rectangle of the image (a tile of a frame split
+    /// over machines); its pixels are those of the whole image's render.
+    pub region: Option<Region>,
 }
 
 impl Default for RenderSettings {
@@ -172,6 +175,7 @@ impl Default for RenderSettings {
             strict: false,
             execution: o.execution,
             memory_limit: o.memory_limit,
+            region: None,
         }
     }
 }
@@ -376,6 +380,7 @@ fn render_options(scene: &Scene, s: &RenderSettings) -> RenderOptions {
         execution: s.execution,
         aov: s.aov,
         memory_limit: s.memory_limit,
+        region: s.region,
     }
 }
 

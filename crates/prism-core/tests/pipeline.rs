@@ -6,7 +6,7 @@
 use prism_core::pipeline::{render_scene, Prepared, RenderSettings, SceneInput};
 use prism_core::reader::{DiskFiles, MemoryFiles};
 use prism_core::render::output::{encode, FileFormat};
-use prism_core::render::{CancelToken, Control, Execution, Film};
+use prism_core::render::{CancelToken, Control, Execution, Film, Region};
 use prism_core::scene::Color;
 use prism_core::{Error, Severity};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -274,4 +274,40 @@ fn prepared_worlds_render_again_with_the_same_bytes() {
     let b = p.render(&Control::default()).unwrap();
     assert_eq!(a.rgb8(), b.rgb8());
     assert_eq!((p.options().width, p.options().height), (40, 30));
+}
+
+#[test]
+fn a_region_has_the_pixels_of_the_whole_image_there() {
+    let settings = RenderSettings {
+        samples: 4,
+        ..small(100, 70)
+    };
+    let whole = render_scene(&SceneInput::Builtin, &settings, &Control::default()).unwrap();
+    // Not on the 16-pixel tile grid, nor on the 4-pixel packet grid.
+    let region = Region {
+        x0: 13,
+        y0: 7,
+        x1: 61,
+        y1: 70,
+    };
+    let part = render_scene(
+        &SceneInput::Builtin,
+        &RenderSettings {
+            region: Some(region),
+            ..settings
+        },
+        &Control::default(),
+    )
+    .unwrap();
+    assert_eq!((part.image.width, part.image.height), (48, 63));
+    for y in 0..63 {
+        for x in 0..48 {
+            let (a, b) = (part.image.get(x, y), whole.image.get(x + 13, y + 7));
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
+        }
+    }
+    assert_eq!(part.stats.camera, 4 * 48 * 63);
 }

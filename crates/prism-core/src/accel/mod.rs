@@ -18,5 +18,6 @@ mod packet;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod ray_lanes512;
 
-pub use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
-pub use packet::{Packet, PacketKernel, PacketVisitor, PACKET};
+pub(crate) use bvh::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
+pub use packet::PACKET;
+pub(crate) use packet::{Packet, PacketKernel, PacketVisitor};

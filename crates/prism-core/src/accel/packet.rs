@@ -17,16 +17,16 @@
 
 use super::bvh::{leaf_of, sort_far_to_near, stack_slots, Bvh, Stack};
 #[cfg(target_arch = "x86_64")]
-use super::ray_lanes512::Avx512;
-use crate::kernels::cpu::has_avx2;
+use crate::kernels::simd::Avx2;
 use crate::kernels::simd::{Boxes8, Portable, RayLanesKernel, Rays16, FAR_SCALE, LANES};
 use crate::kernels::Ray;
-#[cfg(target_arch = "x86_64")]
-use crate::kernels::{cpu::has_avx512, simd::Avx2};
 use glam::Vec3;
 use std::cell::OnceCell;
 
-/// Rays in a packet.
+/// Rays in a packet. The packet queries of
+/// [`World`](crate::geometry::World) (`intersect_packet`,
+/// `closest_hit_packet`) are fastest on slices cut into runs of this many
+/// coherent rays, such as a 4×4 pixel block.
 pub const PACKET: usize = 16;
 
 /// Up to sixteen rays prepared for the packet traversal: per-ray origins and
@@ -443,60 +443,9 @@ pub(super) mod frustum_avx {
 impl Bvh {
     /// Shows every ray of `packet` every leaf whose box it meets before its
     /// `bound` (initially each ray's `t_max`, then what the visitor leaves
-    /// there), nearest first as the packet sees it.
-    pub fn closest_packet(
-        &self,
-        packet: &Packet,
-        bound: &mut [f32; PACKET],
-        visitor: &mut impl PacketVisitor,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if has_avx512() {
-            // SAFETY: the CPU has AVX-512F, AVX2 and FMA.
-            return unsafe { self.closest_packet_avx512(packet, bound, visitor) };
-        }
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2() {
-            // SAFETY: the CPU has AVX2 and FMA.
-            return unsafe { self.closest_packet_avx2(packet, bound, visitor) };
-        }
-        self.closest_packet_with::<Portable>(packet, bound, visitor)
-    }
-
-    /// # Safety
-    ///
-    /// The CPU must support AVX-512F, AVX2 and FMA, the features this function
-    /// is compiled with: `has_avx512` (`is_x86_feature_detected!`) must have
-    /// returned `true`.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn closest_packet_avx512(
-        &self,
-        packet: &Packet,
-        bound: &mut [f32; PACKET],
-        visitor: &mut impl PacketVisitor,
-    ) {
-        self.closest_packet_with::<Avx512>(packet, bound, visitor)
-    }
-
-    /// # Safety
-    ///
-    /// The CPU must support AVX2 and FMA, the features this function is
-    /// compiled with: `has_avx2` (`is_x86_feature_detected!`) must have
-    /// returned `true`.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn closest_packet_avx2(
-        &self,
-        packet: &Packet,
-        bound: &mut [f32; PACKET],
-        visitor: &mut impl PacketVisitor,
-    ) {
-        self.closest_packet_with::<Avx2>(packet, bound, visitor)
-    }
-
-    /// `closest_packet` through the kernels `K`, inlined into the caller
-    /// (which has enabled the CPU features `K` needs).
+    /// there), nearest first as the packet sees it, through the kernels `K`,
+    /// inlined into the caller (which has enabled the CPU features `K`
+    /// needs).
     #[inline(always)]
     pub(crate) fn closest_packet_with<K: PacketKernel>(
         &self,
@@ -581,6 +530,11 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(target_arch = "x86_64")]
+    use crate::accel::ray_lanes512::Avx512;
+    use crate::kernels::cpu::has_avx2;
+    #[cfg(target_arch = "x86_64")]
+    use crate::kernels::cpu::has_avx512;
     use crate::kernels::simd::{Kernel, RayBoxes};
     use crate::kernels::test_rng::Rng;
 

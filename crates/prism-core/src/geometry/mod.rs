@@ -34,6 +34,5 @@ mod world;
 pub(crate) mod world_tests;
 
 pub use crate::kernels::{Aabb, Ray};
-pub use flatten::{MAX_CSG_DEPTH, MAX_INSTANCE_DEPTH};
-pub(crate) use world::NO_SHAPE;
-pub use world::{Hit, PacketSimd, SurfaceHit, World};
+pub use world::{Hit, SurfaceHit, World};
+pub(crate) use world::{PacketSimd, NO_SHAPE};

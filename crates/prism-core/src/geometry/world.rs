@@ -25,6 +25,7 @@ pub use packet::PacketSimd;
 pub struct SurfaceHit {
     /// Ray distance.
     pub t: f32,
+    /// The hit point, in world space.
     pub p: Vec3,
     /// Unit geometric normal as the shape defines it (outward for closed
     /// shapes, `(v2-v1)×(v3-v1)` for triangles), in world space, not flipped.
@@ -34,6 +35,9 @@ pub struct SurfaceHit {
     pub ns: Vec3,
     /// Texture coordinate (triangles: interpolated; spheres: spherical map).
     pub uv: Vec2,
+    /// The surface's material, an index into `Scene::materials`; it may be
+    /// out of range, and the renderer then shades with the default
+    /// material.
     pub material: u32,
     /// Index of the object in file order (for `--aov id`).
     pub object: u32,
@@ -275,6 +279,11 @@ fn shape_leaves(shapes: &[Analytic]) -> LeafCost {
     }
 }
 
+/// The scene flattened for rendering at one animation time: every
+/// triangle and analytic shape in world space behind two 8-wide BVHs, with
+/// the queries the renderer makes (closest hit, shadow transmittance,
+/// packets of sixteen rays). Immutable once built; queries take `&self`
+/// and may run on many threads.
 pub struct World {
     /// Triangles in the leaf order of `tri_bvh`.
     tris: PackedTriangles,
@@ -452,6 +461,7 @@ impl World {
         self.shapes.len()
     }
 
+    /// Triangles and analytic shapes together.
     pub fn primitive_count(&self) -> usize {
         self.tris.len() + self.shapes.len()
     }
@@ -987,6 +997,8 @@ impl World {
         (s.max_element() < cutoff).then_some(*s)
     }
 
+    /// The world-space box around every primitive (the automatic camera
+    /// frames it); empty for a world with nothing in it.
     pub fn bounds(&self) -> Aabb {
         self.bounds
     }

@@ -126,7 +126,7 @@ impl World {
 
     /// `intersect_packet` with the kernels `simd` allows (the answers are
     /// the same bit for bit; only the speed differs).
-    pub fn intersect_packet_with(
+    pub(crate) fn intersect_packet_with(
         &self,
         simd: PacketSimd,
         rays: &[Ray],

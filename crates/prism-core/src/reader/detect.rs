@@ -16,6 +16,7 @@ pub enum Detected {
 /// in the first directives; scanning a 50 MB mesh file whole would waste time.
 const SCAN_BYTES: usize = 1 << 20;
 
+#[cfg(test)]
 pub fn detect(bytes: &[u8], path: &Path) -> Detected {
     detect_with_hint(bytes, path, None)
 }

@@ -173,17 +173,6 @@ impl<'a> Lexer<'a> {
         let [x, y, z] = self.numbers::<3>(what)?;
         Ok(glam::DVec3::new(x, y, z))
     }
-
-    /// The next token as an integer (an index or a count).
-    pub fn integer(&mut self, what: &str) -> Result<i64, Diagnostic> {
-        let t = self.expect(what)?;
-        t.text.parse::<i64>().map_err(|_| {
-            Diagnostic::error(
-                t.span,
-                format!("expected {what} (an integer), found `{}`", t.text),
-            )
-        })
-    }
 }
 
 /// A finite decimal number as C's `strtod` reads it; `None` for anything else.

@@ -7,7 +7,7 @@
 mod detect;
 mod files;
 mod keyframes;
-pub mod lexer;
+pub(crate) mod lexer;
 mod nff;
 mod obj;
 mod ply;
@@ -19,7 +19,7 @@ mod ray_d;
 mod test_read;
 mod texture_file;
 
-pub use detect::{detect, detect_with_hint, Detected};
+pub(crate) use detect::{detect_with_hint, Detected};
 pub use files::{DiskFiles, FileSource, MemoryFiles};
 
 use crate::diagnostics::{Diagnostic, Diagnostics, FileId, Severity, SourceMap, Span};
@@ -32,8 +32,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Refuse input files larger than this before reading them (SPEC 6 limits).
-pub const MAX_FILE_BYTES: u64 = 4 << 30;
+pub(crate) const MAX_FILE_BYTES: u64 = 4 << 30;
 
+/// How a load treats what it finds; `Default` keeps warnings as warnings.
 #[derive(Clone, Debug, Default)]
 pub struct LoadOptions {
     /// Warnings become errors.
@@ -44,7 +45,7 @@ pub struct LoadOptions {
 /// animations go straight into the shared [`Scene`] arenas; this holds what
 /// only the top-level file may contribute, plus the shapes.
 #[derive(Debug, Default)]
-pub struct Part {
+pub(crate) struct Part {
     pub shapes: Vec<Node>,
     pub camera: Option<Camera>,
     pub lights: Vec<Light>,
@@ -57,7 +58,7 @@ pub struct Part {
 /// files keep their own materials, vertices and textures; their cameras and
 /// lights are ignored (SPEC section 6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Role {
+pub(crate) enum Role {
     TopLevel,
     Include,
 }
@@ -65,8 +66,14 @@ pub enum Role {
 /// The result of a load: the scene (or the error that stopped it), the
 /// warnings, and the sources needed to print both.
 pub struct Loaded {
+    /// The scene, or the error that stopped the load (under `strict`, the
+    /// first warning, as an error).
     pub result: Result<Scene, Diagnostic>,
+    /// The warnings, in file order (under `strict`, the rest of them, as
+    /// errors); the stopping error is not among them.
     pub diagnostics: Vec<Diagnostic>,
+    /// Every file read, to print the diagnostics with
+    /// ([`SourceMap::render`]).
     pub sources: SourceMap,
 }
 
@@ -96,7 +103,7 @@ pub fn load_source(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> Loaded
 /// text as if it were the file `path` (which then need not exist); every
 /// file it refers to is read from `files`, resolved against `path`'s
 /// folder first (SPEC 6).
-pub fn load_from(
+pub(crate) fn load_from(
     path: &Path,
     text: Option<Arc<[u8]>>,
     files: Arc<dyn FileSource>,
@@ -110,7 +117,7 @@ pub fn load_from(
     ctx.finish(result, options)
 }
 
-pub struct LoadContext {
+pub(crate) struct LoadContext {
     /// Where every file is read from.
     files: Arc<dyn FileSource>,
     pub scene: Scene,

@@ -18,14 +18,20 @@ use crate::geometry::SurfaceHit;
 use crate::scene::Color;
 use glam::Vec3;
 
+/// Which auxiliary image to make (`--aov`); its values are in the module
+/// documentation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Aov {
+    /// Ray distance `t` of the first hit, `+inf` for a miss.
     Depth,
+    /// Facing shading normal `n` of the first hit as xyz, zero for a miss.
     Normal,
+    /// Object index of the first hit in file order, `-1` for a miss.
     Id,
 }
 
 impl Aov {
+    /// The names [`Aov::parse`] accepts, for messages.
     pub const NAMES: &'static str = "depth, normal, id";
 
     /// `depth`, `normal` or `id`.

@@ -14,6 +14,8 @@ use crate::scene::{
 };
 use glam::{DVec3, Vec3};
 
+/// The built-in room described in the module documentation, with its own
+/// camera (`prism render` with no file, [`SceneInput::Builtin`](crate::pipeline::SceneInput::Builtin)).
 pub fn default_scene() -> Scene {
     let mut scene = Scene::new(Format::RayA2);
     scene.camera = Some(Camera {

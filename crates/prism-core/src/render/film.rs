@@ -7,8 +7,12 @@ use crate::scene::Color;
 /// top of the image, pixels left to right within a row.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// `width × height` pixels, row-major from the top row: pixel `(x, y)`
+    /// is at `y·width + x`.
     pub pixels: Vec<Color>,
 }
 
@@ -28,6 +32,8 @@ impl Film {
         self.pixels[self.index(x, y)]
     }
 
+    /// Stores `c` at column `x`, row `y` counted from the top; panics
+    /// outside the film, as [`Film::get`] does.
     pub fn set(&mut self, x: u32, y: u32, c: Color) {
         let i = self.index(x, y);
         self.pixels[i] = c;
@@ -41,12 +47,17 @@ impl Film {
         y as usize * self.width as usize + x as usize
     }
 
-    /// 8-bit RGB bytes, row 0 first, each channel by [`quantize`].
+    /// 8-bit RGB bytes, row 0 first, each channel clamped to \[0,1\] and
+    /// stored as `floor(255·c + 0.5)`, NaN as 0 (SPEC 5).
     pub fn to_rgb8(&self) -> Vec<u8> {
-        self.pixels
-            .iter()
-            .flat_map(|c| [quantize(c.x), quantize(c.y), quantize(c.z)])
-            .collect()
+        // Sized up front: `flat_map` cannot tell `collect` its length, and
+        // growing a 4K frame's 25 MB by doubling cost more than the
+        // quantising.
+        let mut out = Vec::with_capacity(3 * self.pixels.len());
+        for c in &self.pixels {
+            out.extend_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
+        }
+        out
     }
 }
 

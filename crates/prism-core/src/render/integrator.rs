@@ -82,6 +82,7 @@ impl<'a> Whitted<'a> {
     /// The colour seen along `ray` (unit direction) with `depth` levels of
     /// recursion left; `weight` is the product of the `Ks`/`Kt` factors that
     /// led here (1 for a camera ray). The caller counts the ray itself.
+    #[cfg(test)]
     pub fn trace(&self, ray: &Ray, depth: u32, weight: Color, st: &mut PixelState) -> Color {
         let hit = self.world.intersect(ray, f32::INFINITY);
         self.trace_from(ray, hit.as_ref(), depth, weight, st)

@@ -11,7 +11,6 @@ use glam::{DVec3, Vec3};
 #[derive(Clone, Debug)]
 pub struct Emitter {
     pub shape: EmitterShape,
-    pub ambient: Color,
     pub diffuse: Color,
     pub specular: Color,
 }
@@ -90,7 +89,6 @@ impl Emitter {
         };
         Emitter {
             shape,
-            ambient: light.ambient,
             diffuse: light.diffuse,
             specular: light.specular,
         }

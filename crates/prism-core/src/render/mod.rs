@@ -1,7 +1,7 @@
 //! The Whitted renderer of SPEC sections 1, 3, 4 and 5.
 //!
 //! Front ends go through [`crate::pipeline`], which loads the scene, builds
-//! the world and calls [`render`].
+//! the world and calls this module's renderer (`render`, crate-internal).
 //!
 //! The image is cut into 16×16 tiles rendered in parallel on a rayon pool
 //! (or one after another on the caller's thread, [`Execution`]). Every pixel's samples come from a generator seeded by
@@ -9,25 +9,25 @@
 //! fixed order, so the bytes are the same for every thread count.
 
 pub mod aov;
-pub mod camera;
-pub mod control;
+pub(crate) mod camera;
+pub(crate) mod control;
 pub mod default_scene;
-pub mod film;
-pub mod integrator;
-pub mod light;
+pub(crate) mod film;
+pub(crate) mod integrator;
+pub(crate) mod light;
 pub mod mesh_view;
-pub mod options;
+pub(crate) mod options;
 pub mod output;
-pub mod sampler;
-pub mod shading;
-pub mod stats;
-pub mod texture;
+pub(crate) mod sampler;
+pub(crate) mod shading;
+pub(crate) mod stats;
+pub(crate) mod texture;
 
 pub use aov::Aov;
 pub use camera::CameraRays;
 pub use control::{CancelToken, Control};
 pub use film::Film;
-pub use options::{Execution, RenderOptions};
+pub use options::{Execution, Region, RenderOptions};
 pub use stats::RayStats;
 
 use crate::error::Error;
@@ -52,7 +52,7 @@ const WORKER_STACK: usize = 16 << 20;
 
 /// A finished render.
 #[derive(Clone, Debug)]
-pub struct Rendered {
+pub(crate) struct Rendered {
     /// Linear, unclamped RGB, row 0 at the top.
     pub image: Film,
     /// The auxiliary image asked for with [`RenderOptions::aov`] (raw values,
@@ -66,7 +66,7 @@ pub struct Rendered {
 /// ([`mesh_view::auto_camera`]) framing `world.bounds()`. `control`'s
 /// progress is called after each tile; its cancel token is checked before
 /// each, and a cancelled render returns [`Error::Cancelled`], no image.
-pub fn render(
+pub(crate) fn render(
     scene: &Scene,
     world: &World,
     options: &RenderOptions,
@@ -80,9 +80,14 @@ pub fn render(
     let rays = CameraRays::new(&camera, width, height).map_err(Error::from_render)?;
     let tracer = Whitted::new(scene, world, options);
 
-    let image = Mutex::new(Film::new(width, height));
-    let aov = Mutex::new(options.aov.map(|_| Film::new(width, height)));
-    let total = width as u64 * height as u64;
+    let region = options.region();
+    let image = Mutex::new(Film::new(region.width(), region.height()));
+    let aov = Mutex::new(
+        options
+            .aov
+            .map(|_| Film::new(region.width(), region.height())),
+    );
+    let total = region.pixels();
     let done = AtomicU64::new(0);
     let job = TileJob {
         tracer: &tracer,
@@ -90,16 +95,16 @@ pub fn render(
         rays: &rays,
         options,
     };
-    let tiles: Vec<Tile> = tiles(width, height).collect();
+    let tiles: Vec<Tile> = tiles(region).collect();
     // `None` for a tile skipped because the render was cancelled.
     let render_tile = |&tile: &Tile| {
         if control.cancelled() {
             return None;
         }
         let out = job.render(tile);
-        store(&image, tile, &out.pixels);
+        store(&image, region, tile, &out.pixels);
         if let Some(film) = lock(&aov).as_mut() {
-            copy_tile(film, tile, &out.aov);
+            copy_tile(film, region, tile, &out.aov);
         }
         let now = done.fetch_add(tile.pixels(), Ordering::Relaxed) + tile.pixels();
         (control.progress)(now, total);
@@ -155,13 +160,13 @@ impl Tile {
 }
 
 /// The tiles of a `width × height` image, row by row.
-fn tiles(width: u32, height: u32) -> impl Iterator<Item = Tile> {
-    (0..height.div_ceil(TILE)).flat_map(move |ty| {
-        (0..width.div_ceil(TILE)).map(move |tx| Tile {
-            x0: tx * TILE,
-            y0: ty * TILE,
-            x1: ((tx + 1) * TILE).min(width),
-            y1: ((ty + 1) * TILE).min(height),
+fn tiles(r: Region) -> impl Iterator<Item = Tile> {
+    (r.y0 / TILE..r.y1.div_ceil(TILE)).flat_map(move |ty| {
+        (r.x0 / TILE..r.x1.div_ceil(TILE)).map(move |tx| Tile {
+            x0: (tx * TILE).max(r.x0),
+            y0: (ty * TILE).max(r.y0),
+            x1: ((tx + 1) * TILE).min(r.x1),
+            y1: ((ty + 1) * TILE).min(r.y1),
         })
     })
 }
@@ -267,14 +272,16 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn store(film: &Mutex<Film>, tile: Tile, pixels: &[Color]) {
-    copy_tile(&mut lock(film), tile, pixels);
+fn store(film: &Mutex<Film>, region: Region, tile: Tile, pixels: &[Color]) {
+    copy_tile(&mut lock(film), region, tile, pixels);
 }
 
-fn copy_tile(film: &mut Film, tile: Tile, pixels: &[Color]) {
+/// Copies a tile's pixels into `film`, which holds `region` of the image.
+fn copy_tile(film: &mut Film, region: Region, tile: Tile, pixels: &[Color]) {
     let tw = (tile.x1 - tile.x0) as usize;
     for (row, src) in (tile.y0..tile.y1).zip(pixels.chunks_exact(tw)) {
-        let start = row as usize * film.width as usize + tile.x0 as usize;
+        let start =
+            (row - region.y0) as usize * film.width as usize + (tile.x0 - region.x0) as usize;
         film.pixels[start..start + tw].copy_from_slice(src);
     }
 }
@@ -288,7 +295,13 @@ mod tests {
 
     #[test]
     fn tiles_cover_the_image_once() {
-        let all: Vec<Tile> = tiles(40, 17).collect();
+        let whole = Region {
+            x0: 0,
+            y0: 0,
+            x1: 40,
+            y1: 17,
+        };
+        let all: Vec<Tile> = tiles(whole).collect();
         // 3 columns (16, 16, 8) × 2 rows (16, 1).
         assert_eq!(all.len(), 6);
         assert_eq!(all.iter().map(Tile::pixels).sum::<u64>(), 40 * 17);
@@ -301,5 +314,26 @@ mod tests {
                 y1: 17
             }
         );
+    }
+
+    #[test]
+    fn tiles_of_a_region_follow_the_image_grid_clipped_to_it() {
+        let r = Region {
+            x0: 10,
+            y0: 20,
+            x1: 40,
+            y1: 33,
+        };
+        let all: Vec<Tile> = tiles(r).collect();
+        // Columns [10, 16) [16, 32) [32, 40) × rows [20, 32) [32, 33).
+        assert_eq!(all.len(), 6);
+        assert_eq!(all.iter().map(Tile::pixels).sum::<u64>(), r.pixels());
+        let first = Tile {
+            x0: 10,
+            y0: 20,
+            x1: 16,
+            y1: 32,
+        };
+        assert_eq!(all[0], first);
     }
 }

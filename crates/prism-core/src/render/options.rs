@@ -9,7 +9,9 @@ use crate::diagnostics::Diagnostic;
 /// (640×480, depth 5, cut-off 1e-4, shadows on, one sample).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderOptions {
+    /// Image width in pixels (at least 1).
     pub width: u32,
+    /// Image height in pixels (at least 1).
     pub height: u32,
     /// Samples per pixel (SPEC 1); 1 is the pixel centre.
     pub samples: u32,
@@ -28,6 +30,39 @@ pub struct RenderOptions {
     pub aov: Option<Aov>,
     /// Largest number of bytes the render may allocate for images.
     pub memory_limit: u64,
+    /// Render only this rectangle of the `width × height` image (its pixels
+    /// are exactly those of the whole image there); `None`: all of it.
+    pub region: Option<Region>,
+}
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`, rows counted from the top.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl Region {
+    /// Columns in the rectangle.
+    pub fn width(&self) -> u32 {
+        self.x1.saturating_sub(self.x0)
+    }
+
+    /// Rows in the rectangle.
+    pub fn height(&self) -> u32 {
+        self.y1.saturating_sub(self.y0)
+    }
+
+    /// Pixels in the rectangle.
+    pub fn pixels(&self) -> u64 {
+        self.width() as u64 * self.height() as u64
+    }
 }
 
 /// Which threads render a frame's tiles. Either way the image is the same
@@ -77,18 +112,29 @@ impl Default for RenderOptions {
             execution: Execution::default(),
             aov: None,
             memory_limit: DEFAULT_MEMORY_LIMIT,
+            region: None,
         }
     }
 }
 
 impl RenderOptions {
+    /// The rectangle rendered: [`RenderOptions::region`], or the whole image.
+    pub fn region(&self) -> Region {
+        self.region.unwrap_or(Region {
+            x0: 0,
+            y0: 0,
+            x1: self.width,
+            y1: self.height,
+        })
+    }
+
     /// Bytes the render and the writing of its images need: one linear film
     /// (plus one for an AOV) and an 8-bit copy of each (saturating at
     /// `u64::MAX`). Samples are averaged as they are traced, so their number
     /// costs time, not memory.
     pub fn memory_needed(&self) -> u64 {
         let films = if self.aov.is_some() { 2 } else { 1 };
-        let pixels = self.width as u64 * self.height as u64;
+        let pixels = self.region().pixels();
         pixels.saturating_mul(films * (FILM_BYTES + RGB8_BYTES))
     }
 
@@ -99,6 +145,14 @@ impl RenderOptions {
                 "the image size {}×{} is empty; width and height must be at least 1",
                 self.width, self.height
             )));
+        }
+        if let Some(r) = self.region {
+            if r.width() == 0 || r.height() == 0 || r.x1 > self.width || r.y1 > self.height {
+                return Err(render_error(format!(
+                    "the region [{}, {}) × [{}, {}) is empty or not inside the {}×{} image",
+                    r.x0, r.x1, r.y0, r.y1, self.width, self.height
+                )));
+            }
         }
         let need = self.memory_needed();
         if need > self.memory_limit {
@@ -222,6 +276,24 @@ mod tests {
             },
             RenderOptions {
                 width: 0,
+                ..Default::default()
+            },
+            RenderOptions {
+                region: Some(Region {
+                    x0: 10,
+                    y0: 0,
+                    x1: 10,
+                    y1: 5,
+                }),
+                ..Default::default()
+            },
+            RenderOptions {
+                region: Some(Region {
+                    x0: 0,
+                    y0: 0,
+                    x1: 641,
+                    y1: 5,
+                }),
                 ..Default::default()
             },
         ];

@@ -4,7 +4,7 @@
 //! renames it).
 //!
 //! * `.png` (also a path without an extension), `.ppm` (binary P6), `.bmp`:
-//!   8 bits per channel by [`super::film::quantize`];
+//!   8 bits per channel, quantised as [`Film::to_rgb8`](super::Film::to_rgb8) does;
 //! * `.pfm` (little-endian, rows bottom to top as the format wants) and
 //!   `.exr` (32-bit float RGB, lossless compression): the unclamped linear
 //!   values.
@@ -18,12 +18,18 @@ use image::ImageEncoder;
 use std::io::{self, Cursor};
 use std::path::Path;
 
+/// An image file format prism writes (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FileFormat {
+    /// PNG, 8-bit RGB.
     Png,
+    /// Binary PPM (P6), 8-bit RGB.
     Ppm,
+    /// BMP, 8-bit RGB.
     Bmp,
+    /// Portable float map: little-endian f32 RGB, rows bottom to top.
     Pfm,
+    /// OpenEXR: 32-bit float RGB, lossless compression.
     Exr,
 }
 

@@ -12,11 +12,15 @@ pub struct RayStats {
     /// Rays toward lights (one per light per shaded point, `light_samples`
     /// for a sampled sphere light); lights that cannot contribute cast none.
     pub shadow: u64,
+    /// Mirror rays spawned at hits (weight by `Ks`, SPEC 4).
     pub reflected: u64,
+    /// Transmitted rays spawned at hits (straight through thin surfaces,
+    /// refracted through closed ones).
     pub transmitted: u64,
 }
 
 impl RayStats {
+    /// Rays of every kind.
     pub fn total(&self) -> u64 {
         self.camera + self.shadow + self.reflected + self.transmitted
     }

@@ -4,14 +4,18 @@ use glam::DMat4;
 /// degrees of freedom, looping over `duration` seconds (docs/formats.md 8).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// The names of the degrees of freedom, in file order.
     pub parameters: Vec<String>,
+    /// Seconds one loop of the frames takes.
     pub duration: f64,
+    /// Number of key frames.
     pub frames: usize,
     /// Frame-major: all parameters of frame 0, then frame 1, ...
     pub matrices: Vec<DMat4>,
 }
 
 impl Animation {
+    /// Bytes held by the matrices (from their capacity).
     pub fn memory_bytes(&self) -> usize {
         self.matrices.capacity() * std::mem::size_of::<DMat4>()
     }

@@ -5,9 +5,14 @@ use super::{Color, TextureId};
 /// `f` line mapped to these fields.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
+    /// The name the file gives it (`!name!` in dialects a and c, MTL's
+    /// `newmtl`); empty or `default` where the format has none (NFF).
     pub name: String,
+    /// Emission `Ke`, added whatever the lighting.
     pub emissive: Color,
+    /// Ambient reflectance `Ka`, multiplied by the scene's `Ia`.
     pub ambient: Color,
+    /// Diffuse reflectance `Kd`.
     pub diffuse: Color,
     /// Highlight colour and mirror-reflection weight.
     pub specular: Color,
@@ -17,6 +22,7 @@ pub struct Material {
     pub transmission: Color,
     /// Index of refraction; `≤ 0` means 1.
     pub ior: f32,
+    /// The texture multiplying `Ka` and `Kd`, if any.
     pub texture: Option<TextureId>,
 }
 

@@ -1,9 +1,12 @@
 use super::{AnimationId, MaterialId, MeshId, Shape, SubsceneId, Tri};
 use glam::DMat4;
 
+/// The set operation of a [`Node::Csg`] (SPEC 2: intervals along the ray).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CsgOp {
+    /// Inside any child.
     Union,
+    /// Inside every child.
     Intersection,
     /// First child minus the second.
     Difference,
@@ -13,11 +16,16 @@ pub enum CsgOp {
 /// render time (`--time`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Transform {
+    /// A fixed object-to-parent matrix (column vectors, `glam`'s
+    /// convention).
     Static(DMat4),
     /// a2 `#joint_begin name` / c `#dynamic_affine name`: the matrix of key
     /// file `animation`'s parameter `parameter`.
     KeyFramed {
+        /// The key-frame file, an index into [`Scene::animations`](super::Scene::animations).
         animation: AnimationId,
+        /// The degree of freedom, an index into its
+        /// [`parameters`](super::Animation::parameters).
         parameter: usize,
     },
 }
@@ -25,23 +33,35 @@ pub enum Transform {
 /// The scene graph. Transforms compose outer × inner (SPEC section 2).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Node {
+    /// One analytic shape.
     Shape {
+        /// The shape, in the node's object space.
         shape: Shape,
+        /// Its material.
         material: MaterialId,
     },
     /// Triangles of one vertex pool, in file order.
     Triangles {
+        /// The vertex pool the triangles index.
         mesh: MeshId,
+        /// The triangles, each with its own material.
         tris: Vec<Tri>,
     },
+    /// Children placed by one transform.
     Group {
+        /// Object-to-parent transform of the children.
         transform: Transform,
+        /// The nodes it holds, in file order.
         children: Vec<Node>,
     },
     /// `#ray_file_instance` / `#rayfile_instance`: the root of a subscene.
     Instance(SubsceneId),
+    /// Constructive solid geometry over closed operands (dialect c).
     Csg {
+        /// How the children combine.
         op: CsgOp,
+        /// The operands, in order (the order matters for
+        /// [`CsgOp::Difference`]).
         children: Vec<Node>,
     },
 }
@@ -55,6 +75,8 @@ impl Node {
         }
     }
 
+    /// Bytes held by this node and everything below it (an estimate from
+    /// capacities; subscenes are counted where they are stored).
     pub fn memory_bytes(&self) -> usize {
         let own = std::mem::size_of::<Node>();
         match self {

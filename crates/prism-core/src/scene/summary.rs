@@ -3,19 +3,27 @@
 use super::{LightKind, Node, Scene};
 use std::collections::BTreeMap;
 
+/// What a loaded scene holds, counted (see [`Summary::of`]).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Summary {
     /// Light kind name -> count.
     pub lights: BTreeMap<&'static str, usize>,
+    /// Materials of every file.
     pub materials: usize,
+    /// Textures named (whether or not they could be read).
     pub textures: usize,
     /// Shape kind name -> count, as rendered: instances of included files
     /// are counted once per instance.
     pub shapes: BTreeMap<&'static str, usize>,
+    /// Triangles, counted like `shapes`.
     pub triangles: usize,
+    /// Vertices of every vertex pool.
     pub vertices: usize,
+    /// Group nodes (transforms), counted like `shapes`.
     pub groups: usize,
+    /// Instances of included files.
     pub instances: usize,
+    /// CSG operations, counted like `shapes`.
     pub csg: usize,
 }
 
@@ -24,6 +32,7 @@ pub struct Summary {
 const MAX_INSTANCE_DEPTH: usize = 64;
 
 impl Summary {
+    /// Counts what `scene` holds.
     pub fn of(scene: &Scene) -> Summary {
         let mut s = Summary {
             materials: scene.materials.len(),
@@ -77,6 +86,7 @@ impl Summary {
         }
     }
 
+    /// Shapes of every kind, triangles included.
     pub fn shape_count(&self) -> usize {
         self.shapes.values().sum()
     }

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Runs every test: the cargo workspace's, then the Python package's against
+# a wheel built from this checkout into a virtual environment under target/.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+cargo test --workspace
+
+venv=target/py-venv
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install --quiet --upgrade pip
+"$venv/bin/pip" install --quiet numpy pytest "dask[distributed]"
+"$venv/bin/pip" install --quiet --force-reinstall --no-deps ./crates/prism-py
+# The tests compare with the command line's output: it was built by cargo test.
+"$venv/bin/python" -m pytest -q crates/prism-py/tests
