@@ -265,3 +265,26 @@ def test_the_gil_is_released_while_rendering():
         stop.set()
         t.join()
     assert len(ticks) > 20
+
+
+def test_two_renders_from_two_threads_overlap():
+    # Each render holds the GIL only to start, to report progress (every
+    # 50 ms) and to finish, so two Python threads render at once: their
+    # progress reports interleave. (The test above is the stricter one: it
+    # gives the interpreter no callback in which to switch threads.)
+    events = []
+
+    def run(name):
+        prism.render(width=256, height=256, samples=32, threads=1,
+                     progress=lambda done, total: events.append(name))
+
+    threads = [threading.Thread(target=run, args=(n,)) for n in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    order = "".join(events)
+    assert order.count("a") > 2 and order.count("b") > 2, order
+    first_b, last_a = order.index("b"), order.rindex("a")
+    first_a, last_b = order.index("a"), order.rindex("b")
+    assert first_b < last_a and first_a < last_b, order
