@@ -21,7 +21,7 @@ use common::{corpus, shared};
 
 use glam::{Vec2, Vec3};
 use prism_core::geometry::{Ray, SurfaceHit};
-use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
+use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
 use prism_core::render::{mesh_view, CameraRays, Control, Film};
 use prism_core::scene::LightKind;
 use std::path::Path;
@@ -62,12 +62,7 @@ fn frame(path: &Path, width: u32, height: u32) -> Option<Frame> {
     let film = match prepared.render(&Control::default()) {
         Ok(out) => out.image,
         Err(_) => {
-            let no_lights = prepared.scene().lights.is_empty();
-            let automatic = RenderSettings {
-                camera: CameraChoice::Automatic,
-                lights: no_lights.then(|| vec![mesh_view::auto_light()]),
-                ..settings
-            };
+            let automatic = common::automatic_view(&prepared, settings);
             prepared = Prepared::new(&input, &automatic).ok()?;
             prepared.render(&Control::default()).ok()?.image
         }

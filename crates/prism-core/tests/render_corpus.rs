@@ -10,8 +10,8 @@ mod common;
 
 use common::corpus;
 
-use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
-use prism_core::render::{mesh_view, CameraRays, Control};
+use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
+use prism_core::render::{CameraRays, Control};
 use prism_core::Error;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -71,12 +71,7 @@ fn render_file(path: &Path) -> Outcome {
     let rendered = if own_camera_usable {
         prepared.render(&Control::default())
     } else {
-        let no_lights = prepared.scene().lights.is_empty();
-        let automatic = RenderSettings {
-            camera: CameraChoice::Automatic,
-            lights: no_lights.then(|| vec![mesh_view::auto_light()]),
-            ..settings
-        };
+        let automatic = common::automatic_view(&prepared, settings);
         Prepared::new(&input, &automatic).and_then(|p| p.render(&Control::default()))
     };
     match rendered {

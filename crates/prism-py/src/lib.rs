@@ -262,19 +262,55 @@ impl Image {
 }
 
 impl Image {
-    /// A film holding the values of the H×W×3 float32 array `array`.
-    fn film(&self, py: Python<'_>, array: &PyObject) -> PyResult<Film> {
-        let array = array.bind(py).downcast::<numpy::PyArray3<f32>>()?;
-        let values = array.to_vec()?;
-        Ok(Film {
-            width: self.width,
-            height: self.height,
-            pixels: values
-                .chunks_exact(3)
-                .map(|c| Color::new(c[0], c[1], c[2]))
-                .collect(),
+    /// The Python object of a render's films: the 8-bit image made from
+    /// `image` (SPEC 5), `image` itself and the AOV handed to numpy.
+    fn new(
+        py: Python<'_>,
+        image: Film,
+        aov: Option<(Aov, Film)>,
+        stats: PyObject,
+        diagnostics: PyObject,
+    ) -> PyResult<Image> {
+        let aov_dict = PyDict::new_bound(py);
+        let aov_kind = aov.as_ref().map(|(k, _)| *k);
+        if let Some((kind, film)) = aov {
+            aov_dict.set_item(kind.name(), float_array(py, film)?)?;
+        }
+        let (w, h) = (image.width, image.height);
+        Ok(Image {
+            rgb8: PyArray1::from_vec_bound(py, image.to_rgb8())
+                .reshape([h as usize, w as usize, 3])?
+                .into_any()
+                .unbind(),
+            rgb: float_array(py, image)?,
+            aov: aov_dict.into_any().unbind(),
+            aov_kind,
+            stats,
+            diagnostics,
+            width: w,
+            height: h,
         })
     }
+
+    /// A film of the array `array` of this image's (`rgb` or an AOV).
+    fn film(&self, py: Python<'_>, array: &PyObject) -> PyResult<Film> {
+        film_of(array.bind(py).downcast::<numpy::PyArray3<f32>>()?)
+    }
+}
+
+/// A film holding the values of an H×W×3 float32 array.
+fn film_of(array: &Bound<'_, numpy::PyArray3<f32>>) -> PyResult<Film> {
+    let shape = array.shape();
+    if shape[2] != 3 {
+        return Err(PyValueError::new_err("the array must be H×W×3"));
+    }
+    Ok(Film {
+        width: shape[1] as u32,
+        height: shape[0] as u32,
+        pixels: (array.to_vec()?.chunks_exact(3))
+            .map(|c| Color::new(c[0], c[1], c[2]))
+            .collect(),
+    })
 }
 
 /// The film's pixels as one flat f32 vector, without copying them.
@@ -415,35 +451,13 @@ fn render(
     let rendered = run_interruptibly(py, &prepared, total, progress.as_ref())?;
     let rendered = rendered.map_err(|e| py_error(py, e))?;
     let t = rendered.timings;
-    let aov_dict = PyDict::new_bound(py);
-    let aov_kind = rendered.aov.as_ref().map(|(k, _)| *k);
-    if let Some((kind, film)) = rendered.aov {
-        let key = match kind {
-            Aov::Depth => "depth",
-            Aov::Normal => "normal",
-            Aov::Id => "id",
-        };
-        aov_dict.set_item(key, float_array(py, film)?)?;
-    }
-    let rgb8 = rendered.image.to_rgb8();
-    let (w, h) = (rendered.image.width, rendered.image.height);
-    Ok(Image {
-        rgb8: PyArray1::from_vec_bound(py, rgb8)
-            .reshape([h as usize, w as usize, 3])?
-            .into_any()
-            .unbind(),
-        diagnostics: diagnostics(py, &rendered.diagnostics, &rendered.sources)?,
-        rgb: float_array(py, rendered.image)?,
-        aov: aov_dict.into_any().unbind(),
-        aov_kind,
-        stats: stats_dict(
-            py,
-            rendered.stats,
-            [t.load, t.build, t.render].map(|d| d.as_secs_f64()),
-        )?,
-        width: w,
-        height: h,
-    })
+    let stats = stats_dict(
+        py,
+        rendered.stats,
+        [t.load, t.build, t.render].map(|d| d.as_secs_f64()),
+    )?;
+    let diagnostics = diagnostics(py, &rendered.diagnostics, &rendered.sources)?;
+    Image::new(py, rendered.image, rendered.aov, stats, diagnostics)
 }
 
 /// Renders `prepared` on a thread of its own while this one, the
@@ -630,36 +644,17 @@ fn load(
 #[pyo3(signature = (rgb, stats))]
 fn image_from_rgb(
     py: Python<'_>,
-    rgb: numpy::PyReadonlyArray3<'_, f32>,
+    rgb: Bound<'_, numpy::PyArray3<f32>>,
     stats: Bound<'_, PyDict>,
 ) -> PyResult<Image> {
-    let shape = rgb.shape();
-    if shape[2] != 3 {
-        return Err(PyValueError::new_err("rgb must be H×W×3"));
-    }
-    let (h, w) = (shape[0], shape[1]);
-    let values = rgb.to_vec()?;
-    let film = Film {
-        width: w as u32,
-        height: h as u32,
-        pixels: values
-            .chunks_exact(3)
-            .map(|c| Color::new(c[0], c[1], c[2]))
-            .collect(),
-    };
-    Ok(Image {
-        rgb8: PyArray1::from_vec_bound(py, film.to_rgb8())
-            .reshape([h, w, 3])?
-            .into_any()
-            .unbind(),
-        rgb: float_array(py, film)?,
-        aov: PyDict::new_bound(py).into_any().unbind(),
-        aov_kind: None,
-        stats: stats.into_any().unbind(),
-        diagnostics: PyList::empty_bound(py).into_any().unbind(),
-        width: w as u32,
-        height: h as u32,
-    })
+    let diagnostics = PyList::empty_bound(py).into_any().unbind();
+    Image::new(
+        py,
+        film_of(&rgb)?,
+        None,
+        stats.into_any().unbind(),
+        diagnostics,
+    )
 }
 
 #[pymodule]

@@ -42,7 +42,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     write_image(&output_path, &rendered.image)
         .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", output_path.display())))?;
     if let Some((aov, film)) = &rendered.aov {
-        let path = aov_path(&output_path, args.aov.as_deref().unwrap_or("aov"));
+        let path = aov_path(&output_path, aov.name());
         write_aov(&path, film, *aov)
             .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
     }

@@ -61,21 +61,37 @@ pub fn rounded_point_error(p: DVec3, size: f64) -> f32 {
 /// corner lies far away needs far more than the point's own rounding error
 /// (the speckled floor of the course's `7.reflect.ray`). Evaluated in f64
 /// (no overflow or underflow for f32 inputs) with two operations to spare.
-pub fn plane_clearance(s_abs: Vec3, e1: Vec3, e2: Vec3) -> f32 {
-    let (a, b) = (e1.abs().as_dvec3(), e2.abs().as_dvec3());
-    let abs_cross = DVec3::new(
-        a.y * b.z + a.z * b.y,
-        a.z * b.x + a.x * b.z,
-        a.x * b.y + a.y * b.x,
-    );
-    let area = e1.as_dvec3().cross(e2.as_dvec3()).length();
-    let bound = gamma(8) as f64 * s_abs.as_dvec3().dot(abs_cross) / area;
-    if bound.is_finite() {
-        bound as f32
-    } else {
-        // Zero area in f64: the readers drop such triangles (SPEC 2), and
-        // for any left the test's `det` is zero up to rounding.
-        0.0
+pub struct PlaneClearance {
+    /// `|e1| ⊗ |e2|`.
+    abs_cross: DVec3,
+    /// `|e1 × e2|`.
+    area: f64,
+}
+
+impl PlaneClearance {
+    /// The triangle-dependent part, computed once per hit record.
+    pub fn of(e1: Vec3, e2: Vec3) -> PlaneClearance {
+        let (a, b) = (e1.abs().as_dvec3(), e2.abs().as_dvec3());
+        PlaneClearance {
+            abs_cross: DVec3::new(
+                a.y * b.z + a.z * b.y,
+                a.z * b.x + a.x * b.z,
+                a.x * b.y + a.y * b.x,
+            ),
+            area: e1.as_dvec3().cross(e2.as_dvec3()).length(),
+        }
+    }
+
+    /// The clearance for an origin with `|o - v1| ≤ s_abs` per axis.
+    pub fn at(&self, s_abs: Vec3) -> f32 {
+        let bound = gamma(8) as f64 * s_abs.as_dvec3().dot(self.abs_cross) / self.area;
+        if bound.is_finite() {
+            bound as f32
+        } else {
+            // Zero area in f64: the readers drop such triangles (SPEC 2),
+            // and for any left the test's `det` is zero up to rounding.
+            0.0
+        }
     }
 }
 

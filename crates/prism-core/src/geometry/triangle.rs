@@ -5,7 +5,7 @@
 //! Möller–Trumbore test (`crate::kernels::triangle`), which accepts exactly
 //! the barycentric set `α ≥ 0, β ≥ 0, α + β ≤ 1` of the SPEC (up to rounding).
 
-use super::error::{gamma, plane_clearance, UNIT_ROUNDOFF};
+use super::error::{gamma, PlaneClearance, UNIT_ROUNDOFF};
 use super::{Aabb, SurfaceHit, NO_SHAPE};
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::simd::{Triangles8, LANES};
@@ -243,7 +243,7 @@ impl PackedTriangles {
     /// this triangle again: `p`'s own error (pbrt-v4 6.8.4), the distance
     /// between the corners' plane and the plane of the stored edges (each
     /// edge rounded once), and the clearance the intersection test itself
-    /// needs at that distance from the first corner (`plane_clearance`).
+    /// needs at that distance from the first corner (`PlaneClearance`).
     /// The clearance is taken for the corner farthest from `p`, so the
     /// offset is the same whichever corner a file lists first; it grows
     /// with the ray's own distance from `p` by the last factor.
@@ -260,8 +260,9 @@ impl PackedTriangles {
         let edges = UNIT_ROUNDOFF * (w[1].abs() * e1.abs() + w[2].abs() * e2.abs());
         let reach = (p - v1).abs().max((p - v2).abs()).max((p - v3).abs());
         let s_abs = (1.0 + gamma(1)) * reach + err;
-        let base = ng.abs().dot(err + edges) + plane_clearance(s_abs, e1, e2);
-        base * (1.0 + plane_clearance(ng.abs(), e1, e2))
+        let clearance = PlaneClearance::of(e1, e2);
+        let base = ng.abs().dot(err + edges) + clearance.at(s_abs);
+        base * (1.0 + clearance.at(ng.abs()))
     }
 
     /// The full hit record. The point is the barycentric combination of the

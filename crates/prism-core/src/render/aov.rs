@@ -34,6 +34,16 @@ impl Aov {
     /// The names [`Aov::parse`] accepts, for messages.
     pub const NAMES: &'static str = "depth, normal, id";
 
+    /// The name `--aov` and the AOV file names use: `depth`, `normal` or
+    /// `id`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Aov::Depth => "depth",
+            Aov::Normal => "normal",
+            Aov::Id => "id",
+        }
+    }
+
     /// `depth`, `normal` or `id`.
     pub fn parse(name: &str) -> Result<Aov, String> {
         match name {

@@ -114,3 +114,19 @@ pub fn check_golden(folder: &str, name: &str, film: &prism_core::render::Film) {
         );
     }
 }
+
+/// `settings` changed to render `prepared`'s scene with the automatic camera
+/// of SPEC 6, and its light when the scene has none: for the course's
+/// include-only files, whose camera is the placeholder `0 0 0 ...`.
+pub fn automatic_view(
+    prepared: &prism_core::pipeline::Prepared,
+    settings: prism_core::pipeline::RenderSettings,
+) -> prism_core::pipeline::RenderSettings {
+    use prism_core::render::mesh_view;
+    let no_lights = prepared.scene().lights.is_empty();
+    prism_core::pipeline::RenderSettings {
+        camera: prism_core::pipeline::CameraChoice::Automatic,
+        lights: no_lights.then(|| vec![mesh_view::auto_light()]),
+        ..settings
+    }
+}
