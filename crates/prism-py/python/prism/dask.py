@@ -108,8 +108,9 @@ def render_tiled(client: Any, scene: Any, *, files: Optional[Dict[str, bytes]] =
     opts = _native_options({**options, "width": width, "height": height})
     regions = [(x, y, min(x + tile, width), min(y + tile, height))
                for y in range(0, height, tile) for x in range(0, width, tile)]
-    # In a list: a dict given to scatter is read as {key: data}.
-    [shared] = client.scatter([src], hash=False)
+    # In a list: a dict given to scatter is read as {key: data}. On every
+    # worker: a worker killed mid-job must not take the only copy with it.
+    [shared] = client.scatter([src], hash=False, broadcast=True)
     job = uuid.uuid4().hex
     futures = [client.submit(_render_region, shared, r, opts, key=f"prism-tile-{job}-{r}")
                for r in regions]
@@ -168,8 +169,9 @@ def render_animation(client: Any, scene: Any, frames: Sequence[float],
     opts = _native_options({**options, "width": width, "height": height})
     if out_dir is not None:
         os.makedirs(out_dir, exist_ok=True)
-    # In a list: a dict given to scatter is read as {key: data}.
-    [shared] = client.scatter([src], hash=False)
+    # In a list: a dict given to scatter is read as {key: data}. On every
+    # worker: a worker killed mid-job must not take the only copy with it.
+    [shared] = client.scatter([src], hash=False, broadcast=True)
     job = uuid.uuid4().hex
     futures = []
     for i, t in enumerate(frames):
