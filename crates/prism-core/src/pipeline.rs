@@ -28,10 +28,11 @@
 
 use crate::diagnostics::{Diagnostic, Severity, SourceMap};
 use crate::error::Error;
-use crate::geometry::World;
+use crate::geometry::{ObjectOrigin, World};
 use crate::reader::{load_from, DiskFiles, FileSource, LoadOptions, Loaded, MemoryFiles};
 use crate::render::{
     self, default_scene, mesh_view, Aov, Control, Execution, Film, RayStats, Region, RenderOptions,
+    TermChange,
 };
 use crate::scene::{Camera, Light, Scene};
 use std::path::{Path, PathBuf};
@@ -155,6 +156,9 @@ pub struct RenderSettings {
     /// Render only this rectangle of the image (a tile of a frame split
     /// over machines); its pixels are those of the whole image's render.
     pub region: Option<Region>,
+    /// One term of the formula scaled at every hit, for comparing a
+    /// student's image with the render a mistake makes; `None`: the formula.
+    pub term_change: Option<TermChange>,
 }
 
 impl Default for RenderSettings {
@@ -176,6 +180,7 @@ impl Default for RenderSettings {
             execution: o.execution,
             memory_limit: o.memory_limit,
             region: None,
+            term_change: None,
         }
     }
 }
@@ -312,6 +317,39 @@ impl Prepared {
         })
     }
 
+    /// Pixel `(x, y)` (row 0 at the top) taken apart: each sample's ray
+    /// tree with every term, and the value the render stores there.
+    pub fn explain(&self, x: u32, y: u32) -> Result<render::PixelExplanation, Error> {
+        render::explain::explain_pixel(&self.scene, &self.world, &self.options, x, y)
+    }
+
+    /// Where object `object` (a hit's [`SurfaceHit::object`](crate::geometry::SurfaceHit::object))
+    /// came from, for people.
+    pub fn object_source(&self, object: u32) -> ObjectSource {
+        let mut out = ObjectSource {
+            object,
+            ..ObjectSource::default()
+        };
+        match self.world.object_origin(object) {
+            ObjectOrigin::Directive(span) if (span.file as usize) < self.sources.len() => {
+                let file = self.sources.file(span.file);
+                let (line, column) = self.sources.line_col(span);
+                let start = (span.start as usize).min(file.bytes.len());
+                let word = file.bytes[start..]
+                    .split(|b| b.is_ascii_whitespace())
+                    .next()
+                    .unwrap_or_default();
+                out.path = Some(file.path.clone());
+                out.line = Some(line);
+                out.column = Some(column);
+                out.directive = Some(String::from_utf8_lossy(word).into_owned());
+            }
+            ObjectOrigin::MeshFace(n) => out.face = Some(n),
+            _ => {}
+        }
+        out
+    }
+
     /// The scene as rendered (lights and camera applied; its meshes'
     /// geometry released into the world).
     pub fn scene(&self) -> &Scene {
@@ -336,6 +374,40 @@ impl Prepared {
     /// The files read, to print the diagnostics with.
     pub fn sources(&self) -> &SourceMap {
         &self.sources
+    }
+}
+
+/// Where an object of the scene came from ([`Prepared::object_source`]);
+/// its `Display` reads `` `#shape_sphere` at scene.ray:14 ``, `face 12 of
+/// the mesh` or `object 3`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ObjectSource {
+    /// The object's number (file order).
+    pub object: u32,
+    /// The file of its directive.
+    pub path: Option<PathBuf>,
+    /// The directive's line, from 1.
+    pub line: Option<usize>,
+    /// The directive's column, from 1.
+    pub column: Option<usize>,
+    /// The directive's first word (`#shape_sphere`, `s`, `p`).
+    pub directive: Option<String>,
+    /// For a face of a mesh file, its number from 0.
+    pub face: Option<u32>,
+}
+
+impl std::fmt::Display for ObjectSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (&self.path, self.line, &self.directive, self.face) {
+            (Some(path), Some(line), directive, _) => {
+                if let Some(d) = directive {
+                    write!(f, "`{d}` at ")?;
+                }
+                write!(f, "{}:{line}", path.display())
+            }
+            (_, _, _, Some(face)) => write!(f, "face {face} of the mesh"),
+            _ => write!(f, "object {}", self.object),
+        }
     }
 }
 
@@ -381,6 +453,7 @@ fn render_options(scene: &Scene, s: &RenderSettings) -> RenderOptions {
         aov: s.aov,
         memory_limit: s.memory_limit,
         region: s.region,
+        term_change: s.term_change,
     }
 }
 

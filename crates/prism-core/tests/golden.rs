@@ -20,10 +20,13 @@ fn check(name: &str, film: &Film) {
     common::check_golden("", name, film);
 }
 
+/// Renders `scene` and checks that `prism explain` gives every pixel's
+/// value.
 fn render_scene(scene: &Scene, settings: &RenderSettings) -> Rendered {
-    Prepared::from_scene(scene.clone(), settings)
-        .and_then(|p| p.render(&Control::default()))
-        .expect("render")
+    let prepared = Prepared::from_scene(scene.clone(), settings).expect("build");
+    let rendered = prepared.render(&Control::default()).expect("render");
+    common::assert_explained(&prepared, &rendered.image);
+    rendered
 }
 
 fn opts(width: u32, height: u32) -> RenderSettings {
@@ -66,6 +69,7 @@ fn look(from: DVec3, at: DVec3, half_angle_deg: f64) -> Camera {
 
 fn sphere(center: DVec3, radius: f64, material: u32) -> Node {
     Node::Shape {
+        origin: None,
         shape: Shape::Sphere { center, radius },
         material,
     }
@@ -90,6 +94,7 @@ fn square(s: &mut Scene, c: Vec3, a: Vec3, b: Vec3, half: f32, material: u32, uv
         ],
     });
     Node::Triangles {
+        origins: Vec::new(),
         mesh,
         tris: vec![
             Tri {
@@ -409,6 +414,7 @@ fn stratified_samples_smooth_an_edge() {
         ..Mesh::default()
     });
     s.root = Node::group(vec![Node::Triangles {
+        origins: Vec::new(),
         mesh,
         tris: vec![Tri {
             v: [0, 1, 2],

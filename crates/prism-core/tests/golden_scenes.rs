@@ -31,7 +31,9 @@ fn render(input: SceneInput, settings: &RenderSettings, clean: bool) -> Film {
         .map(|d| prepared.sources().render(d))
         .collect();
     assert!(!clean || shown.is_empty(), "{}", shown.concat());
-    prepared.render(&Control::default()).expect("render").image
+    let image = prepared.render(&Control::default()).expect("render").image;
+    common::assert_explained(&prepared, &image);
+    image
 }
 
 fn opts(width: u32, height: u32) -> RenderSettings {

@@ -369,9 +369,14 @@ fn still_life(k: f64) -> Scene {
         uvs: Vec::new(),
     });
     let tri = |v| Tri { v, material: floor };
-    let shape = |shape, material| Node::Shape { shape, material };
+    let shape = |shape, material| Node::Shape {
+        origin: None,
+        shape,
+        material,
+    };
     s.root = Node::group(vec![
         Node::Triangles {
+            origins: Vec::new(),
             mesh,
             tris: vec![tri([0, 2, 1]), tri([0, 3, 2])],
         },

@@ -22,6 +22,24 @@ pub enum Command {
     Check(CheckArgs),
     /// Describe a scene: dialect, counts, bounding box, camera, files, memory.
     Info(InfoArgs),
+    /// Take one pixel apart: its ray tree, every term at every hit, and the
+    /// value the image stores.
+    Explain(ExplainArgs),
+}
+
+#[derive(ClapArgs)]
+pub struct ExplainArgs {
+    /// Scene file (.ray, .nff, .obj, .ply).
+    pub scene: PathBuf,
+    /// The pixel "X,Y": column from the left, row from the top (as in the
+    /// image file), both from 0.
+    #[arg(long)]
+    pub pixel: String,
+    /// Print the tree as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub options: RenderOptionArgs,
 }
 
 #[derive(ClapArgs)]
@@ -48,6 +66,23 @@ pub struct RenderArgs {
     /// Output image; the format follows the extension: .png .ppm .bmp .pfm .exr.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Also write an auxiliary image next to the output, as
+    /// OUTPUT-STEM.AOV.EXT: depth, normal, id, or one term of the colour
+    /// (emissive, ambient, diffuse, specular, reflected, transmitted;
+    /// shadowed: the light the shadows removed).
+    #[arg(long)]
+    pub aov: Option<String>,
+    /// No progress bar and no closing line.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub options: RenderOptionArgs,
+}
+
+/// The options that decide a render's pixels, shared by the commands that
+/// render.
+#[derive(ClapArgs)]
+pub struct RenderOptionArgs {
     /// Image width (default 640, or the scene's own resolution).
     #[arg(long)]
     pub width: Option<u32>,
@@ -75,10 +110,6 @@ pub struct RenderArgs {
     /// Time in seconds for key-framed scenes.
     #[arg(long, default_value_t = 0.0)]
     pub time: f64,
-    /// Also write an auxiliary image (depth, normal or id) next to the output,
-    /// as OUTPUT-STEM.AOV.EXT.
-    #[arg(long)]
-    pub aov: Option<String>,
     /// Replace the camera: "ex,ey,ez,lx,ly,lz,ux,uy,uz,half_angle_deg".
     #[arg(long, allow_hyphen_values = true)]
     pub camera: Option<String>,
@@ -90,9 +121,6 @@ pub struct RenderArgs {
         help = "Replace the lights (repeatable): \"point,x,y,z[,r,g,b]\" or \"dir,dx,dy,dz[,r,g,b]\""
     )]
     pub light: Vec<String>,
-    /// No progress bar and no closing line.
-    #[arg(short, long)]
-    pub quiet: bool,
     /// Treat warnings as errors.
     #[arg(long)]
     pub strict: bool,

@@ -5,8 +5,10 @@
 
 mod check;
 mod cli;
+mod explain;
 mod info;
 mod render;
+mod stdout;
 mod view_args;
 mod write;
 
@@ -43,5 +45,6 @@ fn run(args: cli::Args) -> Result<(), Failure> {
         cli::Command::Check(a) => check::run(&a),
         cli::Command::Info(a) => info::run(&a),
         cli::Command::Render(a) => render::run(&a),
+        cli::Command::Explain(a) => explain::run(&a),
     }
 }

@@ -1,6 +1,6 @@
 //! `prism render [SCENE] [-o OUT] [options]`
 
-use crate::cli::RenderArgs;
+use crate::cli::{RenderArgs, RenderOptionArgs};
 use crate::view_args::{parse_camera, parse_light};
 use crate::write::{write_aov, write_image};
 use crate::Failure;
@@ -14,7 +14,16 @@ use std::time::Instant;
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let started = Instant::now();
-    let settings = settings(args)?;
+    let aov = args
+        .aov
+        .as_deref()
+        .map(Aov::parse)
+        .transpose()
+        .map_err(bad_option)?;
+    let settings = RenderSettings {
+        aov,
+        ..settings(&args.options)?
+    };
     let input = match &args.scene {
         Some(path) => SceneInput::path(path),
         None => SceneInput::Builtin,
@@ -69,9 +78,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The command line's options as the library's settings; bad `--camera`,
-/// `--light` or `--aov` strings are reported here.
-fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
+/// The command line's options as the library's settings; bad `--camera`
+/// or `--light` strings are reported here.
+pub fn settings(args: &RenderOptionArgs) -> Result<RenderSettings, Failure> {
     let camera = match &args.camera {
         Some(text) => CameraChoice::Given(parse_camera(text).map_err(bad_option)?),
         None => CameraChoice::Scene,
@@ -87,12 +96,6 @@ fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
                 .map_err(bad_option)?,
         )
     };
-    let aov = args
-        .aov
-        .as_deref()
-        .map(Aov::parse)
-        .transpose()
-        .map_err(bad_option)?;
     Ok(RenderSettings {
         width: args.width,
         height: args.height,
@@ -104,7 +107,6 @@ fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
         time: args.time,
         camera,
         lights,
-        aov,
         strict: args.strict,
         execution: Execution::Pool {
             threads: args.threads,
@@ -114,7 +116,7 @@ fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
 }
 
 /// Prints the load's warnings, in file order.
-fn print_all(diagnostics: &[Diagnostic], sources: &SourceMap) {
+pub fn print_all(diagnostics: &[Diagnostic], sources: &SourceMap) {
     for d in diagnostics {
         eprint!("{}", sources.render(d));
     }
@@ -122,7 +124,7 @@ fn print_all(diagnostics: &[Diagnostic], sources: &SourceMap) {
 
 /// Prints a failed load or render as the user should see it; bad input
 /// (the scene, an option) exits 2, anything else 1.
-fn report(e: Error) -> Failure {
+pub fn report(e: Error) -> Failure {
     match e {
         Error::Scene {
             diagnostics,
@@ -178,7 +180,7 @@ fn progress_bar(args: &RenderArgs, pixels: u64) -> Option<ProgressBar> {
     Some(bar)
 }
 
-fn bad_option(message: String) -> Failure {
+pub fn bad_option(message: String) -> Failure {
     eprintln!("prism: error: {message}");
     Failure::BadInput
 }

@@ -37,7 +37,7 @@ fn main() {
     });
     let mut tris = Vec::new();
     scene.root.visit(&mut |n| {
-        if let Node::Triangles { mesh, tris: t } = n {
+        if let Node::Triangles { mesh, tris: t, .. } = n {
             let p = &scene.meshes[*mesh as usize].positions;
             let v = |i: u32| Vec3A::from_array(p[i as usize].to_array());
             tris.extend(t.iter().map(|t| Triangle {

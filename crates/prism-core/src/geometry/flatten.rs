@@ -5,10 +5,11 @@
 //! instance cycles and excessive instance depth are errors.
 
 use super::csg::{Csg, CsgNode, Leaf};
+use super::origin::Origins;
 use super::polygon::Polygon;
 use super::solid::{Hull, Solid};
 use super::triangle::TriangleSet;
-use crate::diagnostics::Diagnostic;
+use crate::diagnostics::{Diagnostic, Span};
 use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use std::path::{Path, PathBuf};
@@ -76,6 +77,8 @@ pub struct Flat {
     /// Objects numbered so far (triangles and shapes, in file order,
     /// including the degenerate ones left out).
     pub objects: u32,
+    /// Where each object came from.
+    pub origins: Origins,
     /// Shapes left out because they have no extent (zero radius or size, a
     /// singular transform), CSG operands included.
     pub degenerate_shapes: usize,
@@ -160,8 +163,16 @@ impl<'a> Flattener<'a> {
             instance,
         } = task;
         match node {
-            Node::Shape { shape, material } => self.add_shape(shape, matrix, *material),
-            Node::Triangles { mesh, tris } => self.add_triangles(*mesh, tris, matrix)?,
+            Node::Shape {
+                shape,
+                material,
+                origin,
+            } => self.add_shape(shape, matrix, *material, *origin),
+            Node::Triangles {
+                mesh,
+                tris,
+                origins,
+            } => self.add_triangles(*mesh, tris, origins, matrix)?,
             Node::Group {
                 transform,
                 children,
@@ -171,6 +182,7 @@ impl<'a> Flattener<'a> {
             }
             Node::Csg { .. } => {
                 let object = self.next_object();
+                self.out.origins.unknown_from(object);
                 let mut csg = Csg::default();
                 let mut plain = Vec::new();
                 let operand = self.csg_operand(&mut csg, node, matrix, false, 0, &mut plain)?;
@@ -255,8 +267,12 @@ impl<'a> Flattener<'a> {
         id
     }
 
-    fn add_shape(&mut self, shape: &Shape, matrix: DMat4, material: u32) {
+    fn add_shape(&mut self, shape: &Shape, matrix: DMat4, material: u32, origin: Option<Span>) {
         let object = self.next_object();
+        match origin {
+            Some(span) => self.out.origins.directive(object, span),
+            None => self.out.origins.unknown_from(object),
+        }
         let body = match shape {
             Shape::Polygon { vertices, normals } => {
                 place_polygon(vertices, normals.as_deref(), matrix, material).map(Body::Polygon)
@@ -301,7 +317,9 @@ impl<'a> Flattener<'a> {
             node = &children[0];
         }
         let (op, children): (CsgOp, Vec<(&'a Node, DMat4)>) = match node {
-            Node::Shape { shape, material } => {
+            Node::Shape {
+                shape, material, ..
+            } => {
                 if !shape.is_closed() {
                     plain.push((node, matrix));
                     return Ok(Operand::Thin);
@@ -373,6 +391,7 @@ impl<'a> Flattener<'a> {
         &mut self,
         mesh_id: u32,
         tris: &[Tri],
+        origins: &[Span],
         matrix: DMat4,
     ) -> Result<(), Diagnostic> {
         let Some(mesh) = self.scene.meshes.get(mesh_id as usize) else {
@@ -386,8 +405,16 @@ impl<'a> Flattener<'a> {
         self.remap.clear();
         self.remap.resize(mesh.positions.len(), u32::MAX);
         self.reserve_for(mesh, tris.len());
-        for tri in tris {
+        // Readers give every triangle its directive, or none (mesh files).
+        let directives = origins.len() == tris.len();
+        if !directives && !tris.is_empty() {
+            self.out.origins.faces_from(self.out.objects);
+        }
+        for (k, tri) in tris.iter().enumerate() {
             let object = self.next_object();
+            if directives {
+                self.out.origins.directive(object, origins[k]);
+            }
             let in_range = tri.v.iter().all(|&v| (v as usize) < mesh.positions.len());
             if !in_range || !linear_ok {
                 continue;

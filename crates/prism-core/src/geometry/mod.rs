@@ -24,6 +24,7 @@ mod cone;
 mod csg;
 mod error;
 mod flatten;
+mod origin;
 mod polygon;
 mod solid;
 mod sphere;
@@ -34,5 +35,6 @@ mod world;
 pub(crate) mod world_tests;
 
 pub use crate::kernels::{Aabb, Ray};
+pub use origin::ObjectOrigin;
 pub use world::{Hit, SurfaceHit, World};
 pub(crate) use world::{PacketSimd, NO_SHAPE};

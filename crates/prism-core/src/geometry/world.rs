@@ -313,6 +313,7 @@ pub struct World {
     /// are empty or not finite (`starts_near` then fails for every ray).
     near_diag: f32,
     objects: u32,
+    origins: super::origin::Origins,
     degenerate_shapes: usize,
 }
 
@@ -385,6 +386,7 @@ impl World {
                 (bounds.max - bounds.min).length()
             },
             objects: flat.objects,
+            origins: flat.origins,
             degenerate_shapes: flat.degenerate_shapes,
         };
         world.least_transmittance = world.least_transmittance();
@@ -484,6 +486,12 @@ impl World {
             + self.textured.capacity()
             + self.tri_bvh.memory_bytes()
             + self.shape_bvh.memory_bytes()
+            + self.origins.memory_bytes()
+    }
+
+    /// Where object `object` (a hit's [`SurfaceHit::object`]) came from.
+    pub fn object_origin(&self, object: u32) -> super::ObjectOrigin {
+        self.origins.get(object)
     }
 
     /// Nodes of the acceleration structures (8-wide), for `prism info`.
@@ -1315,7 +1323,14 @@ mod hint_tests {
                 },
             };
             let m = DMat4::from_axis_angle(rng.unit(), rng.range(0.0, 6.0));
-            nodes.push(group(m, vec![Node::Shape { shape, material }]));
+            nodes.push(group(
+                m,
+                vec![Node::Shape {
+                    origin: None,
+                    shape,
+                    material,
+                }],
+            ));
         }
         for material in [0, 1] {
             let mut verts = Vec::new();
@@ -1502,6 +1517,7 @@ mod split_tests {
         let shapes = vec![
             sphere(DVec3::new(-2.0, 1.0, 0.0), 1.0, 1),
             Node::Shape {
+                origin: None,
                 shape: Shape::Cone {
                     base: DVec3::new(0.0, -2.0, 0.0),
                     base_radius: 0.5,
@@ -1512,6 +1528,7 @@ mod split_tests {
                 material: 0,
             },
             Node::Shape {
+                origin: None,
                 shape: Shape::Torus {
                     center: DVec3::new(0.0, 2.5, 0.0),
                     axis: DVec3::Y,
@@ -1521,6 +1538,7 @@ mod split_tests {
                 material: 0,
             },
             Node::Shape {
+                origin: None,
                 shape: Shape::Polygon {
                     vertices: vec![
                         DVec3::new(-3.0, -3.0, -1.0),

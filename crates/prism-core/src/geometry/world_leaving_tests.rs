@@ -90,6 +90,7 @@ fn only_polygons_and_convex_solids_left_outward_are_passed_over() {
 #[test]
 fn the_shape_left_is_not_met_again_even_from_inside_it() {
     let rod = Node::Shape {
+        origin: None,
         shape: Shape::Cone {
             base: DVec3::new(-3.0, -2.5, 0.5),
             base_radius: 0.1,

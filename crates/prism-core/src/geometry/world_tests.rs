@@ -21,6 +21,7 @@ pub fn scene_with(nodes: Vec<Node>) -> Scene {
 
 pub fn sphere(center: DVec3, radius: f64, material: u32) -> Node {
     Node::Shape {
+        origin: None,
         shape: Shape::Sphere { center, radius },
         material,
     }
@@ -45,7 +46,11 @@ pub fn triangles(scene: &mut Scene, verts: &[[f32; 3]], material: u32) -> Node {
             material,
         })
         .collect();
-    Node::Triangles { mesh, tris }
+    Node::Triangles {
+        origins: Vec::new(),
+        mesh,
+        tris,
+    }
 }
 
 fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
@@ -124,6 +129,7 @@ fn meshes_with_and_without_normals_mix_and_normals_follow_transforms() {
         uvs: vec![],
     });
     let tri = |mesh| Node::Triangles {
+        origins: Vec::new(),
         mesh,
         tris: vec![Tri {
             v: [0, 1, 2],
@@ -427,6 +433,7 @@ fn csg_union_hides_inner_surfaces_and_shared_faces() {
     assert_eq!(w.transmittance(&r, f32::INFINITY, 0.0), kt * kt);
     // Two boxes sharing the face x = 0: no surface there.
     let cube = |x: f64| Node::Shape {
+        origin: None,
         shape: Shape::Box {
             center: DVec3::new(x, 0.0, 0.0),
             size: DVec3::ONE,
@@ -482,6 +489,7 @@ fn nff_polygons_are_thin_concave_and_interpolate_pp_normals() {
     let vertices: Vec<DVec3> = l.iter().map(|v| DVec3::new(v[0], v[1], 0.0)).collect();
     let normals = vec![DVec3::Z; 6];
     let s = scene_with(vec![Node::Shape {
+        origin: None,
         shape: Shape::Polygon {
             vertices,
             normals: Some(normals),
@@ -606,7 +614,11 @@ fn random_shape(rng: &mut Rng, kind: usize) -> Node {
         }
         _ => unreachable!("shape kinds are 0 to 6"),
     };
-    Node::Shape { shape, material }
+    Node::Shape {
+        origin: None,
+        shape,
+        material,
+    }
 }
 
 /// A random scene of every primitive kind, each under a random transform,
@@ -804,6 +816,7 @@ pub fn icosphere(c: DVec3, radius: f64, subdivisions: u32) -> Vec<[f32; 3]> {
 
 fn torus_scene(scale: f64, material: u32) -> Scene {
     scene_with(vec![Node::Shape {
+        origin: None,
         shape: Shape::Torus {
             center: DVec3::ZERO,
             axis: DVec3::Y,

@@ -26,6 +26,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         fills: HashMap::new(),
         mesh: None,
         run: Vec::new(),
+        run_origins: Vec::new(),
         seen_viewpoint: false,
         seen_object: false,
         // An included file's viewpoint is ignored, so it need not have one.
@@ -90,6 +91,8 @@ struct NffReader<'a> {
     mesh: Option<MeshId>,
     /// Triangles since the last other shape, so file order is kept.
     run: Vec<Tri>,
+    /// The `p`/`pp` line of each of `run`.
+    run_origins: Vec<Span>,
     seen_viewpoint: bool,
     seen_object: bool,
     warned_object_before_viewpoint: bool,
@@ -301,6 +304,7 @@ impl<'a> NffReader<'a> {
                 capped: false,
             },
             material,
+            span,
         );
         Ok(())
     }
@@ -328,6 +332,7 @@ impl<'a> NffReader<'a> {
                 radius: r.abs(),
             },
             material,
+            span,
         );
         Ok(())
     }
@@ -389,6 +394,7 @@ impl<'a> NffReader<'a> {
                     normals: with_normals.then_some(normals),
                 },
                 material,
+                span,
             );
         }
         Ok(())
@@ -432,18 +438,28 @@ impl<'a> NffReader<'a> {
             v: [first, first + 1, first + 2],
             material,
         });
+        self.run_origins.push(span);
     }
 
-    fn push_shape(&mut self, shape: Shape, material: MaterialId) {
+    fn push_shape(&mut self, shape: Shape, material: MaterialId, origin: Span) {
         self.close_run();
-        self.part.shapes.push(Node::Shape { shape, material });
+        self.part.shapes.push(Node::Shape {
+            shape,
+            material,
+            origin: Some(origin),
+        });
     }
 
     /// Ends the current run of triangles, so that the shapes keep file order.
     fn close_run(&mut self) {
         if let (Some(mesh), false) = (self.mesh, self.run.is_empty()) {
             let tris = std::mem::take(&mut self.run);
-            self.part.shapes.push(Node::Triangles { mesh, tris });
+            let origins = std::mem::take(&mut self.run_origins);
+            self.part.shapes.push(Node::Triangles {
+                mesh,
+                tris,
+                origins,
+            });
         }
     }
 
@@ -616,7 +632,9 @@ mod tests {
         };
         for s in [one, three] {
             match &shapes(&s)[..] {
-                [Node::Shape { shape, material: 0 }] => assert_eq!(*shape, expected),
+                [Node::Shape {
+                    shape, material: 0, ..
+                }] => assert_eq!(*shape, expected),
                 ref other => panic!("{other:?}"),
             }
         }

@@ -361,7 +361,11 @@ impl MeshBuilder {
         self.nodes
             .into_iter()
             .filter(|(_, tris)| !tris.is_empty())
-            .map(|(_, tris)| Node::Triangles { mesh, tris })
+            .map(|(_, tris)| Node::Triangles {
+                mesh,
+                tris,
+                origins: Vec::new(),
+            })
             .collect()
     }
 }

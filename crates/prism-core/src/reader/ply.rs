@@ -48,7 +48,11 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
     }
     let mesh = ctx.scene.add_mesh(loaded.mesh);
     Ok(Part {
-        shapes: vec![Node::Triangles { mesh, tris }],
+        shapes: vec![Node::Triangles {
+            mesh,
+            tris,
+            origins: Vec::new(),
+        }],
         ..Part::default()
     })
 }

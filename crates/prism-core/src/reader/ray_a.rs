@@ -543,6 +543,8 @@ struct Frame {
     open: Span,
     children: Vec<Node>,
     tris: Vec<Tri>,
+    /// The `#shape_triangle` directive of each of `tris`.
+    tri_origins: Vec<Span>,
     tris_at: usize,
 }
 
@@ -554,15 +556,17 @@ impl Frame {
             open,
             children: Vec::new(),
             tris: Vec::new(),
+            tri_origins: Vec::new(),
             tris_at: 0,
         }
     }
 
-    fn push_tri(&mut self, tri: Tri) {
+    fn push_tri(&mut self, tri: Tri, origin: Span) {
         if self.tris.is_empty() {
             self.tris_at = self.children.len();
         }
         self.tris.push(tri);
+        self.tri_origins.push(origin);
     }
 
     fn into_children(self, mesh: Option<MeshId>) -> (Transform, Vec<Node>) {
@@ -574,6 +578,7 @@ impl Frame {
                 Node::Triangles {
                     mesh,
                     tris: self.tris,
+                    origins: self.tri_origins,
                 },
             );
         }
@@ -1270,9 +1275,11 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
         };
         let material = self.material_ref(m, material_at)?;
-        self.current()
-            .children
-            .push(Node::Shape { shape, material });
+        self.current().children.push(Node::Shape {
+            shape,
+            material,
+            origin: Some(tok.span),
+        });
         Ok(())
     }
 
@@ -1329,7 +1336,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         // Indices were range-checked above.
         let tri = [i1 as u32, i2 as u32, i3 as u32];
         if let Some(tri) = self.mesh.triangle(tri, material, span) {
-            self.current().push_tri(tri);
+            self.current().push_tri(tri, tok.span);
         }
         Ok(())
     }
@@ -1454,7 +1461,9 @@ mod tests {
 
     fn only_shape(part: &Part) -> (&Shape, MaterialId) {
         match part.shapes.as_slice() {
-            [Node::Shape { shape, material }] => (shape, *material),
+            [Node::Shape {
+                shape, material, ..
+            }] => (shape, *material),
             other => panic!("expected one shape, found {other:?}"),
         }
     }
@@ -1725,7 +1734,7 @@ mod tests {
         ));
         let p = r.part();
         assert_eq!(p.shapes.len(), 2);
-        let Node::Triangles { mesh, tris } = &p.shapes[0] else {
+        let Node::Triangles { mesh, tris, .. } = &p.shapes[0] else {
             panic!("{:?}", p.shapes[0]);
         };
         assert_eq!(
@@ -2147,6 +2156,15 @@ mod tests {
             ),
         );
         let p = r.part();
+        // The sphere keeps its directive (line 6 of the scene).
+        let Node::Group { children, .. } = &p.shapes[0] else {
+            panic!("{:?}", p.shapes[0])
+        };
+        let Node::Shape { origin, .. } = children[0] else {
+            panic!("{:?}", children[0])
+        };
+        let line = |s| r.ctx.sources.line_col(s).0;
+        assert_eq!(origin.map(line), Some(6));
         assert_eq!(
             p.shapes[0],
             Node::Group {
@@ -2155,6 +2173,7 @@ mod tests {
                     parameter: 1
                 },
                 children: vec![Node::Shape {
+                    origin,
                     shape: Shape::Sphere {
                         center: DVec3::ZERO,
                         radius: 1.0

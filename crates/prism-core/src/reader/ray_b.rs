@@ -32,6 +32,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, _role: Role) -> Result<Part, Di
         textures: Vec::new(),
         mesh: FileMesh::default(),
         tris: Vec::new(),
+        tri_origins: Vec::new(),
         tris_at: 0,
         camera_at: None,
     };
@@ -74,6 +75,8 @@ struct Reader<'t, 'c> {
     /// All triangles of the file: one `Node::Triangles`, placed where the
     /// first of them appears among the shapes.
     tris: Vec<Tri>,
+    /// The `#shape_triangle` directive of each of `tris`.
+    tri_origins: Vec<Span>,
     tris_at: usize,
     camera_at: Option<Span>,
 }
@@ -190,6 +193,7 @@ impl<'t> Reader<'t, '_> {
                 self.tris_at = self.part.shapes.len();
             }
             self.tris.push(tri);
+            self.tri_origins.push(tok.span);
         }
         Ok(())
     }
@@ -227,7 +231,11 @@ impl<'t> Reader<'t, '_> {
             }
         };
         let material = self.material_ref(m, material_at)?;
-        self.part.shapes.push(Node::Shape { shape, material });
+        self.part.shapes.push(Node::Shape {
+            shape,
+            material,
+            origin: Some(tok.span),
+        });
         Ok(())
     }
 
@@ -315,6 +323,7 @@ impl<'t> Reader<'t, '_> {
                 Node::Triangles {
                     mesh,
                     tris: self.tris,
+                    origins: self.tri_origins,
                 },
             );
         }

@@ -595,13 +595,13 @@ impl<'a> Reader<'a> {
                 let material = self.material_index("#shape_sphere")?;
                 let center = self.lex.vec3("the sphere centre (3 numbers)")?;
                 let radius = self.lex.number("the sphere radius")?;
-                self.deliver_shape(Shape::Sphere { center, radius }, material)
+                self.deliver_shape(Shape::Sphere { center, radius }, material, tok.span)
             }
             "shape_box" => {
                 let material = self.material_index("#shape_box")?;
                 let center = self.lex.vec3("the box centre (3 numbers)")?;
                 let size = self.lex.vec3("the box side lengths (3 numbers)")?;
-                self.deliver_shape(Shape::Box { center, size }, material)
+                self.deliver_shape(Shape::Box { center, size }, material, tok.span)
             }
             "shape_cylinder" | "shape_cone" => {
                 let what = if name == "shape_cone" {
@@ -619,7 +619,7 @@ impl<'a> Reader<'a> {
                 let cone = name == "shape_cone";
                 let shape =
                     Shape::capped_cylinder_or_cone(center - half, center + half, radius, cone);
-                self.deliver_shape(shape, material)
+                self.deliver_shape(shape, material, tok.span)
             }
             "shape_torus" => {
                 let material = self.material_index("#shape_torus")?;
@@ -633,7 +633,7 @@ impl<'a> Reader<'a> {
                     ring_radius: outer,
                     tube_radius: inner,
                 };
-                self.deliver_shape(shape, material)
+                self.deliver_shape(shape, material, tok.span)
             }
             "shape_triangle" => self.triangle(tok),
             "shape_triangles" => {
@@ -841,8 +841,17 @@ impl<'a> Reader<'a> {
         Err(Diagnostic::error(open.span, message))
     }
 
-    fn deliver_shape(&mut self, shape: Shape, material: MaterialId) -> Result<(), Diagnostic> {
-        self.deliver(Node::Shape { shape, material })
+    fn deliver_shape(
+        &mut self,
+        shape: Shape,
+        material: MaterialId,
+        origin: Span,
+    ) -> Result<(), Diagnostic> {
+        self.deliver(Node::Shape {
+            shape,
+            material,
+            origin: Some(origin),
+        })
     }
 
     /// Hands a finished shape to the innermost open construct; a transform
@@ -916,13 +925,22 @@ impl<'a> Reader<'a> {
             return self.deliver(Node::Triangles {
                 mesh,
                 tris: vec![tri],
+                origins: vec![tok.span],
             });
         };
         match list.last_mut() {
-            Some(Node::Triangles { mesh: m, tris }) if *m == mesh => tris.push(tri),
+            Some(Node::Triangles {
+                mesh: m,
+                tris,
+                origins,
+            }) if *m == mesh => {
+                tris.push(tri);
+                origins.push(tok.span);
+            }
             _ => list.push(Node::Triangles {
                 mesh,
                 tris: vec![tri],
+                origins: vec![tok.span],
             }),
         }
         Ok(())
@@ -1200,7 +1218,9 @@ mod tests {
 
     fn only_shape(text: &str) -> Shape {
         match shapes(text).as_slice() {
-            [Node::Shape { shape, material: 0 }] => shape.clone(),
+            [Node::Shape {
+                shape, material: 0, ..
+            }] => shape.clone(),
             other => panic!("expected one shape, got {other:?}"),
         }
     }
@@ -1497,7 +1517,7 @@ mod tests {
             "#shape_list_end\n",
         ));
         let part = p.part();
-        let [Node::Triangles { mesh, tris }] = part.shapes.as_slice() else {
+        let [Node::Triangles { mesh, tris, .. }] = part.shapes.as_slice() else {
             panic!("{:?}", part.shapes)
         };
         assert_eq!(
@@ -2051,7 +2071,7 @@ mod tests {
         let Node::Group { children, .. } = &scene.root else {
             panic!()
         };
-        let [Node::Triangles { mesh, tris }] = children.as_slice() else {
+        let [Node::Triangles { mesh, tris, .. }] = children.as_slice() else {
             panic!("{children:?}")
         };
         assert_eq!(tris.len(), 3220);

@@ -505,17 +505,19 @@ impl<'t> Frame<'t> {
         }
     }
 
-    fn push_triangle(&mut self, mesh: MeshId, tri: Tri) {
-        if let Some(Item::Node(Node::Triangles { tris, .. })) =
+    fn push_triangle(&mut self, mesh: MeshId, tri: Tri, origin: Span) {
+        if let Some(Item::Node(Node::Triangles { tris, origins, .. })) =
             self.triangles.and_then(|i| self.items.get_mut(i))
         {
             tris.push(tri);
+            origins.push(origin);
             return;
         }
         self.triangles = Some(self.items.len());
         self.items.push(Item::Node(Node::Triangles {
             mesh,
             tris: vec![tri],
+            origins: vec![origin],
         }));
     }
 }
@@ -1015,14 +1017,14 @@ impl<'t, 'c> Reader<'t, 'c> {
                 self.end_frame(stack);
             }
             D::Sphere | D::Cylinder | D::Cone | D::Box | D::Torus => {
-                let node = self.shape(k.directive)?;
+                let node = self.shape(k.directive, tok.span)?;
                 self.push_item(stack, Item::Node(node));
             }
             D::Triangle => {
                 if let Some(tri) = self.triangle()? {
                     let mesh = self.mesh_id();
                     if let Some(frame) = stack.last_mut() {
-                        frame.push_triangle(mesh, tri);
+                        frame.push_triangle(mesh, tri, tok.span);
                     }
                 }
             }
@@ -1461,7 +1463,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         })
     }
 
-    fn shape(&mut self, directive: Directive) -> Result<Node> {
+    fn shape(&mut self, directive: Directive, origin: Span) -> Result<Node> {
         let capped_kind = matches!(directive, Directive::Cylinder | Directive::Cone);
         let flags = if capped_kind {
             self.flags(&CAPPED_SHAPE_FLAGS)?
@@ -1509,7 +1511,11 @@ impl<'t, 'c> Reader<'t, 'c> {
                 tube_radius: self.number("the minor radius")?.abs(),
             },
         };
-        Ok(Node::Shape { shape, material })
+        Ok(Node::Shape {
+            shape,
+            material,
+            origin: Some(origin),
+        })
     }
 
     /// Reads a `#triangle` into the file's vertex pool; `None` (counted for
@@ -1895,7 +1901,9 @@ mod tests {
 
     fn shape(node: &Node) -> (&Shape, MaterialId) {
         match node {
-            Node::Shape { shape, material } => (shape, *material),
+            Node::Shape {
+                shape, material, ..
+            } => (shape, *material),
             other => panic!("expected a shape, found {other:?}"),
         }
     }
@@ -2092,7 +2100,7 @@ mod tests {
         assert!(w.is_empty(), "{w:?}");
         let nodes = top(&s);
         assert_eq!(nodes.len(), 2, "one triangle node and the sphere");
-        let Node::Triangles { mesh, tris } = &nodes[0] else {
+        let Node::Triangles { mesh, tris, .. } = &nodes[0] else {
             panic!("{:?}", nodes[0])
         };
         assert_eq!(tris.len(), 2);
@@ -2120,7 +2128,7 @@ mod tests {
             w,
             ["2 triangle(s) with zero area in this file are dropped (this is the first)"]
         );
-        let Node::Triangles { tris, mesh } = &top(&s)[0] else {
+        let Node::Triangles { tris, mesh, .. } = &top(&s)[0] else {
             panic!()
         };
         assert_eq!(tris.len(), 1);

@@ -62,7 +62,9 @@ impl Read {
             .shapes
             .iter()
             .filter_map(|n| match n {
-                Node::Shape { shape, material } => Some((shape, *material)),
+                Node::Shape {
+                    shape, material, ..
+                } => Some((shape, *material)),
                 _ => None,
             })
             .collect()

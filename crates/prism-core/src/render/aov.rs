@@ -6,14 +6,20 @@
 //! * `depth`: the ray distance `t` of the first hit, `+inf` for a miss;
 //! * `normal`: the shading normal turned to face the ray (SPEC's `n`), xyz;
 //!   `(0,0,0)` for a miss;
-//! * `id`: the object index in file order, `-1` for a miss.
+//! * `id`: the object index in file order, `-1` for a miss;
+//! * `emissive`, `ambient`, `diffuse`, `specular`, `reflected`,
+//!   `transmitted`: that term of the pixel's colour at its camera hits,
+//!   averaged over its samples like the colour (see [`Term`]); the six add
+//!   up to the pixel's colour. `shadowed`: the light its shadows removed.
 //!
 //! The 8-bit formats cannot hold those, so [`to_displayable`] maps them:
 //! depth to grey, nearest hit 1.0 down to farthest hit 0.1, misses 0;
 //! normal to `0.5·(n + 1)`, misses 0; id to a fixed colour per object (a hash
-//! of the index, each channel in [0.25, 1]), misses 0.
+//! of the index, each channel in [0.25, 1]), misses 0; the terms are colours
+//! and are stored as they are.
 
 use super::film::Film;
+pub use super::terms::Term;
 use crate::geometry::SurfaceHit;
 use crate::scene::Color;
 use glam::Vec3;
@@ -28,46 +34,71 @@ pub enum Aov {
     Normal,
     /// Object index of the first hit in file order, `-1` for a miss.
     Id,
+    /// One term of the colour (see [`Term`]).
+    Term(Term),
 }
+
+/// The terms' AOV names, in the order [`Aov::NAMES`] lists them.
+const TERMS: [(&str, Term); 7] = [
+    ("emissive", Term::Emissive),
+    ("ambient", Term::Ambient),
+    ("diffuse", Term::Diffuse),
+    ("specular", Term::Specular),
+    ("reflected", Term::Reflected),
+    ("transmitted", Term::Transmitted),
+    ("shadowed", Term::Shadowed),
+];
 
 impl Aov {
     /// The names [`Aov::parse`] accepts, for messages.
-    pub const NAMES: &'static str = "depth, normal, id";
+    pub const NAMES: &'static str =
+        "depth, normal, id, emissive, ambient, diffuse, specular, reflected, transmitted, shadowed";
 
-    /// The name `--aov` and the AOV file names use: `depth`, `normal` or
-    /// `id`.
+    /// The name `--aov` and the AOV file names use (one of [`Aov::NAMES`]).
     pub fn name(self) -> &'static str {
         match self {
             Aov::Depth => "depth",
             Aov::Normal => "normal",
             Aov::Id => "id",
+            Aov::Term(t) => TERMS
+                .iter()
+                .find(|(_, x)| *x == t)
+                .map_or("term", |(n, _)| n),
         }
     }
 
-    /// `depth`, `normal` or `id`.
+    /// One of [`Aov::NAMES`].
     pub fn parse(name: &str) -> Result<Aov, String> {
         match name {
             "depth" => Ok(Aov::Depth),
             "normal" => Ok(Aov::Normal),
             "id" => Ok(Aov::Id),
-            _ => Err(format!(
-                "unknown auxiliary output `{name}`; expected one of {}",
-                Aov::NAMES
-            )),
+            _ => TERMS
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|&(_, t)| Aov::Term(t))
+                .ok_or_else(|| {
+                    format!(
+                        "unknown auxiliary output `{name}`; expected one of {}",
+                        Aov::NAMES
+                    )
+                }),
         }
     }
 
     /// The value of a pixel whose centre ray has direction `dir` and first
-    /// hit `hit`.
-    pub fn value(self, dir: Vec3, hit: Option<&SurfaceHit>) -> Color {
-        match (self, hit) {
+    /// hit `hit`, for the AOVs that are facts of that hit (`None` for the
+    /// terms, which take the pixel's whole trace).
+    pub fn value(self, dir: Vec3, hit: Option<&SurfaceHit>) -> Option<Color> {
+        Some(match (self, hit) {
             (Aov::Depth, Some(h)) => Color::splat(h.t),
             (Aov::Depth, None) => Color::splat(f32::INFINITY),
             (Aov::Normal, Some(h)) => super::shading::face_forward(h.ns, -dir),
             (Aov::Normal, None) => Color::ZERO,
             (Aov::Id, Some(h)) => Color::splat(h.object as f32),
             (Aov::Id, None) => Color::splat(-1.0),
-        }
+            (Aov::Term(_), _) => return None,
+        })
     }
 }
 
@@ -105,6 +136,7 @@ pub fn to_displayable(film: &Film, aov: Aov) -> Film {
             })
             .collect(),
         Aov::Id => film.pixels.iter().map(|c| id_color(c.x)).collect(),
+        Aov::Term(_) => film.pixels.clone(),
     };
     Film {
         width: film.width,
@@ -147,16 +179,21 @@ mod tests {
     #[test]
     fn values_of_hits_and_misses() {
         let d = -Vec3::Z;
-        assert_eq!(Aov::Depth.value(d, Some(&hit(2.5, 0))), Color::splat(2.5));
-        assert_eq!(Aov::Depth.value(d, None), Color::splat(f32::INFINITY));
+        let value = |a: Aov, dir, h: Option<&SurfaceHit>| a.value(dir, h).unwrap();
+        assert_eq!(value(Aov::Depth, d, Some(&hit(2.5, 0))), Color::splat(2.5));
+        assert_eq!(value(Aov::Depth, d, None), Color::splat(f32::INFINITY));
         // Ray travelling +z meets a normal +z from behind: flipped to -z.
-        assert_eq!(Aov::Normal.value(Vec3::Z, Some(&hit(1.0, 0))), -Vec3::Z);
-        assert_eq!(Aov::Id.value(d, Some(&hit(1.0, 7))), Color::splat(7.0));
-        assert_eq!(Aov::Id.value(d, None), Color::splat(-1.0));
+        assert_eq!(value(Aov::Normal, Vec3::Z, Some(&hit(1.0, 0))), -Vec3::Z);
+        assert_eq!(value(Aov::Id, d, Some(&hit(1.0, 7))), Color::splat(7.0));
+        assert_eq!(value(Aov::Id, d, None), Color::splat(-1.0));
+        assert_eq!(Aov::Term(Term::Diffuse).value(d, None), None);
         assert_eq!(Aov::parse("normal"), Ok(Aov::Normal));
         assert!(Aov::parse("albedo")
             .unwrap_err()
             .contains("depth, normal, id"));
+        for name in Aov::NAMES.split(", ") {
+            assert_eq!(Aov::parse(name).map(Aov::name), Ok(name));
+        }
     }
 
     #[test]

@@ -95,13 +95,18 @@ pub fn default_scene() -> Scene {
         ..Mesh::default()
     });
     scene.root = Node::group(vec![
-        Node::Triangles { mesh, tris },
+        Node::Triangles {
+            mesh,
+            tris,
+            origins: Vec::new(),
+        },
         Node::Shape {
             shape: Shape::Sphere {
                 center: DVec3::new(-0.45, 0.4, -0.35),
                 radius: 0.4,
             },
             material: mirror,
+            origin: None,
         },
         Node::Shape {
             shape: Shape::Sphere {
@@ -109,6 +114,7 @@ pub fn default_scene() -> Scene {
                 radius: 0.35,
             },
             material: glass,
+            origin: None,
         },
     ]);
     scene
@@ -139,7 +145,7 @@ mod tests {
         let Node::Group { children, .. } = &s.root else {
             panic!("group root");
         };
-        let Node::Triangles { mesh, tris } = &children[0] else {
+        let Node::Triangles { mesh, tris, .. } = &children[0] else {
             panic!("walls first");
         };
         let p = &s.meshes[*mesh as usize].positions;

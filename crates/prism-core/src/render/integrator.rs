@@ -3,10 +3,12 @@
 //! depth 0 or until a branch's weight falls below the cut-off.
 
 use super::light::Emitter;
+use super::observe::{LightShare, Observer, Occluder, RayKind, Unobserved, Untraced};
 use super::options::RenderOptions;
 use super::sampler::Rng;
-use super::shading::{face_forward, light_response, reflect, refract, relative_ior, SurfaceColors};
+use super::shading::{face_forward, light_terms, reflect, refract, relative_ior, SurfaceColors};
 use super::stats::RayStats;
+use super::terms::TermFactors;
 use super::texture;
 use crate::geometry::{Ray, SurfaceHit, World};
 use crate::scene::{Color, Material, Scene, Texture};
@@ -52,6 +54,9 @@ pub struct Whitted<'a> {
     cutoff: f32,
     shadows: bool,
     light_samples: u32,
+    /// `RenderOptions::term_change`'s factors; `None` (the formula as it
+    /// is) skips them.
+    factors: Option<TermFactors>,
 }
 
 /// What one pixel's rays carry besides the ray: its generator (sphere-light
@@ -76,6 +81,7 @@ impl<'a> Whitted<'a> {
             cutoff: options.cutoff,
             shadows: options.shadows,
             light_samples: options.light_samples,
+            factors: options.term_change.map(TermFactors::of),
         }
     }
 
@@ -90,16 +96,19 @@ impl<'a> Whitted<'a> {
 
     /// `trace` of a ray leaving the hit `from` (see
     /// `World::intersect_leaving`).
-    fn trace_leaving(
+    #[allow(clippy::too_many_arguments)]
+    fn trace_leaving<O: Observer>(
         &self,
         from: &SurfaceHit,
+        kind: RayKind,
         ray: &Ray,
         depth: u32,
         weight: Color,
         st: &mut PixelState,
+        obs: &mut O,
     ) -> Color {
         let hit = self.world.intersect_leaving(from, ray, f32::INFINITY);
-        self.trace_from(ray, hit.as_ref(), depth, weight, st)
+        self.trace_observed(ray, hit.as_ref(), kind, depth, weight, st, obs)
     }
 
     /// `trace` with the ray's closest hit already found (camera rays are
@@ -112,29 +121,88 @@ impl<'a> Whitted<'a> {
         weight: Color,
         st: &mut PixelState,
     ) -> Color {
-        match hit {
-            Some(hit) => self.shade(ray, hit, depth, weight, st),
-            None => self.background,
-        }
+        self.trace_observed(
+            ray,
+            hit,
+            RayKind::Camera,
+            depth,
+            weight,
+            st,
+            &mut Unobserved,
+        )
     }
 
-    fn shade(
+    /// `trace_from` telling `obs` what happens; the colour is the same.
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace_observed<O: Observer>(
+        &self,
+        ray: &Ray,
+        hit: Option<&SurfaceHit>,
+        kind: RayKind,
+        depth: u32,
+        weight: Color,
+        st: &mut PixelState,
+        obs: &mut O,
+    ) -> Color {
+        if O::ACTIVE {
+            obs.ray(kind, ray, depth, weight);
+        }
+        let color = match hit {
+            Some(hit) => self.shade(ray, hit, depth, weight, st, obs),
+            None => self.background,
+        };
+        if O::ACTIVE {
+            obs.done(color);
+        }
+        color
+    }
+
+    fn shade<O: Observer>(
         &self,
         ray: &Ray,
         hit: &SurfaceHit,
         depth: u32,
         weight: Color,
         st: &mut PixelState,
+        obs: &mut O,
     ) -> Color {
         let w = -ray.dir;
         let n = face_forward(hit.ns, w);
-        let s = self.surface_colors(hit);
-        let mut color = s.emissive + self.ambient * s.ambient;
+        let mut s = self.surface_colors(hit);
+        let mut ambient = self.ambient * s.ambient;
+        // A changed term scales the colours it is made of; `Ks` and `Kt`
+        // keep weighting the children's rays (so the cut-off sees the
+        // same weights) and are scaled where they multiply the colour.
+        let (mut ks, mut kt) = (s.specular, s.transmission);
+        if let Some(f) = &self.factors {
+            s.emissive *= f.emissive;
+            ambient *= f.ambient;
+            ks *= f.reflected;
+            kt *= f.transmitted;
+        }
+        if O::ACTIVE {
+            obs.hit(hit, n, &s, self.texel(hit));
+            obs.local(s.emissive, ambient);
+        }
+        let mut color = s.emissive + ambient;
         for (light, emitter) in self.emitters.iter().enumerate() {
             let slot = occluder_slot(light, depth);
-            color += self.direct(slot, emitter, hit, n, w, &s, st);
+            color += self.direct(light, slot, emitter, hit, n, w, &s, st, obs);
         }
         if depth == 0 {
+            if O::ACTIVE {
+                for (kind, k) in [
+                    (RayKind::Reflected, s.specular),
+                    (RayKind::Transmitted, s.transmission),
+                ] {
+                    let why = if k.max_element() > 0.0 {
+                        Untraced::Depth
+                    } else {
+                        Untraced::NoCoefficient
+                    };
+                    obs.untraced(kind, why);
+                }
+            }
             return color;
         }
         let reflected_weight = weight * s.specular;
@@ -142,18 +210,40 @@ impl<'a> Whitted<'a> {
             let r = reflect(n, w).normalize();
             let next = Ray::new(hit.spawn_origin(r), r);
             st.stats.reflected += 1;
-            color += s.specular * self.trace_leaving(hit, &next, depth - 1, reflected_weight, st);
+            let kind = RayKind::Reflected;
+            color +=
+                ks * self.trace_leaving(hit, kind, &next, depth - 1, reflected_weight, st, obs);
+        } else if O::ACTIVE {
+            obs.untraced(RayKind::Reflected, self.why_untraced(reflected_weight));
         }
         let transmitted_weight = weight * s.transmission;
         if self.worth_tracing(transmitted_weight) {
             if let Some(t) = self.transmitted_direction(ray, hit) {
                 let next = Ray::new(hit.spawn_origin(t), t);
                 st.stats.transmitted += 1;
-                color += s.transmission
-                    * self.trace_leaving(hit, &next, depth - 1, transmitted_weight, st);
+                let kind = RayKind::Transmitted;
+                color += kt
+                    * self.trace_leaving(hit, kind, &next, depth - 1, transmitted_weight, st, obs);
+            } else if O::ACTIVE {
+                obs.untraced(RayKind::Transmitted, Untraced::TotalInternalReflection);
             }
+        } else if O::ACTIVE {
+            obs.untraced(RayKind::Transmitted, self.why_untraced(transmitted_weight));
         }
         color
+    }
+
+    /// Why a branch of this weight is not traced (`worth_tracing` is false).
+    fn why_untraced(&self, weight: Color) -> Untraced {
+        let m = weight.max_element();
+        if m > 0.0 {
+            Untraced::Cutoff {
+                weight: m,
+                cutoff: self.cutoff,
+            }
+        } else {
+            Untraced::NoCoefficient
+        }
     }
 
     /// A branch is traced when the largest channel of its weight reaches the
@@ -177,8 +267,9 @@ impl<'a> Whitted<'a> {
 
     /// One light's direct and back-lighting terms at `hit`, shadowed.
     #[allow(clippy::too_many_arguments)]
-    fn direct(
+    fn direct<O: Observer>(
         &self,
+        light: usize,
         slot: Option<usize>,
         emitter: &Emitter,
         hit: &SurfaceHit,
@@ -186,16 +277,86 @@ impl<'a> Whitted<'a> {
         w: Vec3,
         s: &SurfaceColors,
         st: &mut PixelState,
+        obs: &mut O,
     ) -> Color {
         let inc = emitter.incidence(hit.p);
+        let share = |terms, shadow, occluders, contribution| LightShare {
+            light,
+            l: inc.l,
+            distance: inc.dist,
+            attenuation: inc.attenuation,
+            spot: inc.spot,
+            terms,
+            shadow,
+            occluders,
+            contribution,
+        };
         if inc.strength <= 0.0 {
+            if O::ACTIVE {
+                obs.light(share(
+                    Default::default(),
+                    Color::ONE,
+                    Vec::new(),
+                    Color::ZERO,
+                ));
+            }
             return Color::ZERO;
         }
-        let unshadowed = light_response(s, n, w, inc.l, emitter.diffuse, emitter.specular);
+        let mut terms = light_terms(s, n, w, inc.l, emitter.diffuse, emitter.specular);
+        if let Some(f) = &self.factors {
+            terms.diffuse *= f.diffuse;
+            terms.back_diffuse *= f.diffuse;
+            terms.specular *= f.specular;
+            terms.back_specular *= f.specular;
+        }
+        let unshadowed = terms.total(s.transmission);
         if unshadowed.max_element() <= 0.0 {
+            if O::ACTIVE {
+                obs.light(share(terms, Color::ONE, Vec::new(), Color::ZERO));
+            }
             return Color::ZERO;
         }
-        inc.strength * self.shadow(slot, emitter, hit, inc.l, inc.dist, st) * unshadowed
+        let shadow = self.shadow(slot, emitter, hit, inc.l, inc.dist, st);
+        let contribution = inc.strength * shadow * unshadowed;
+        if O::ACTIVE {
+            let occluders = if O::OCCLUDERS && self.shadows {
+                self.occluders_toward(hit, inc.l, inc.dist)
+            } else {
+                Vec::new()
+            };
+            obs.light(share(terms, shadow, occluders, contribution));
+        }
+        contribution
+    }
+
+    /// The surfaces between `hit` and the light (toward its centre), nearest
+    /// first, found one after another by closest-hit queries: a report,
+    /// not part of the shading (which takes the transmittance in one query).
+    fn occluders_toward(&self, hit: &SurfaceHit, dir: Vec3, dist: f32) -> Vec<Occluder> {
+        /// A shadow ray through more surfaces than this is not listed further.
+        const LISTED: usize = 64;
+        // `dist` is infinite for a directional light.
+        let mut left = dist;
+        let mut out = Vec::new();
+        let (mut from, mut travelled) = (*hit, 0.0);
+        while out.len() < LISTED {
+            let ray = Ray::new(from.spawn_origin(dir), dir);
+            let Some(next) = self.world.intersect_leaving(&from, &ray, left) else {
+                break;
+            };
+            travelled += next.t;
+            left -= next.t;
+            out.push(Occluder {
+                object: next.object,
+                t: travelled,
+                transmission: self.material(&next).transmission,
+            });
+            if self.material(&next).transmission == Color::ZERO {
+                break;
+            }
+            from = next;
+        }
+        out
     }
 
     /// `S_L` (SPEC 4): the transmittance from the hit to the light, averaged
@@ -256,15 +417,20 @@ impl<'a> Whitted<'a> {
             .unwrap_or(&self.fallback)
     }
 
+    /// The texture colour at the hit, if its material has a readable texture.
+    fn texel(&self, hit: &SurfaceHit) -> Option<Color> {
+        self.material(hit)
+            .texture
+            .and_then(|id| self.textures.get(id as usize))
+            .and_then(|t| t.image.as_deref())
+            .map(|img| texture::sample(img, hit.uv))
+    }
+
     /// The material's colours at the hit, its texture (if it has a readable
     /// one) multiplying `Ka` and `Kd`.
     fn surface_colors(&self, hit: &SurfaceHit) -> SurfaceColors {
         let m = self.material(hit);
-        let texel = m
-            .texture
-            .and_then(|id| self.textures.get(id as usize))
-            .and_then(|t| t.image.as_deref())
-            .map_or(Color::ONE, |img| texture::sample(img, hit.uv));
+        let texel = self.texel(hit).unwrap_or(Color::ONE);
         SurfaceColors {
             emissive: m.emissive,
             ambient: m.ambient * texel,

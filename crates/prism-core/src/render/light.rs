@@ -49,6 +49,10 @@ pub struct Incidence {
     pub dist: f32,
     /// `A_L · SP_L`.
     pub strength: f32,
+    /// `A_L`, the attenuation (1 for directional lights).
+    pub attenuation: f32,
+    /// `SP_L`, the spot factor (1 for other lights).
+    pub spot: f32,
 }
 
 impl Emitter {
@@ -101,6 +105,8 @@ impl Emitter {
                 l: toward,
                 dist: f32::INFINITY,
                 strength: 1.0,
+                attenuation: 1.0,
+                spot: 1.0,
             },
             EmitterShape::Point {
                 position,
@@ -161,11 +167,13 @@ impl Emitter {
 fn positional(position: DVec3, p: Vec3, a: Attenuation, spot: f32) -> Incidence {
     let to_light = position - p.as_dvec3();
     let dist = to_light.length();
-    let atten = attenuation(a.constant, a.linear, a.quadratic, dist);
+    let atten = attenuation(a.constant, a.linear, a.quadratic, dist) as f32;
     Incidence {
         l: to_light.normalize_or_zero().as_vec3(),
         dist: dist as f32,
-        strength: atten as f32 * spot,
+        strength: atten * spot,
+        attenuation: atten,
+        spot,
     }
 }
 

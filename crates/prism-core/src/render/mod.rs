@@ -12,33 +12,40 @@ pub mod aov;
 pub(crate) mod camera;
 pub(crate) mod control;
 pub mod default_scene;
+pub mod explain;
 pub(crate) mod film;
 pub(crate) mod integrator;
 pub(crate) mod light;
 pub mod mesh_view;
+pub mod observe;
 pub(crate) mod options;
 pub mod output;
 pub(crate) mod sampler;
 pub(crate) mod shading;
 pub(crate) mod stats;
+pub(crate) mod terms;
 pub(crate) mod texture;
 
-pub use aov::Aov;
+pub use aov::{Aov, Term};
 pub use camera::CameraRays;
 pub use control::{CancelToken, Control};
+pub use explain::PixelExplanation;
 pub use film::Film;
 pub use options::{Execution, Region, RenderOptions};
 pub use stats::RayStats;
+pub use terms::TermChange;
 
 use crate::error::Error;
 use crate::geometry::{PacketSimd, World};
 use crate::scene::{Color, Scene};
 use glam::Vec2;
 use integrator::{Occluders, PixelState, Whitted};
+use observe::RayKind;
 use rayon::prelude::*;
 use sampler::{stratified, Rng};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
+use terms::TermRecorder;
 
 /// Side of the square pixel blocks whose camera rays are intersected as one
 /// packet (`World::intersect_packet` takes sixteen rays).
@@ -260,11 +267,49 @@ impl TileJob<'_> {
         sums.into_iter().map(|s| s / samples as f32).collect()
     }
 
-    /// The AOV value of the pixel's centre ray.
+    /// The AOV value of the pixel: a fact of its centre ray's hit, or a
+    /// term of its colour (`term_pixel`).
     fn aov_pixel(&self, kind: Aov, x: u32, y: u32, stats: &mut RayStats) -> Color {
+        if let Aov::Term(term) = kind {
+            return self.term_pixel(term, x, y, stats);
+        }
         let ray = self.rays.ray(x, y, Vec2::splat(0.5));
         stats.camera += 1;
-        kind.value(ray.dir, self.world.intersect(&ray, f32::INFINITY).as_ref())
+        let hit = self.world.intersect(&ray, f32::INFINITY);
+        kind.value(ray.dir, hit.as_ref()).unwrap_or(Color::ZERO)
+    }
+
+    /// `term` of the pixel's colour: its samples traced again, as `block`
+    /// traces them, with the term recorder listening.
+    fn term_pixel(&self, term: Term, x: u32, y: u32, stats: &mut RayStats) -> Color {
+        let samples = self.options.samples;
+        let mut rng = Rng::for_pixel(x, y);
+        let mut occluders = Occluders::default();
+        let mut sum = Color::ZERO;
+        for k in 0..samples {
+            let ray = self.rays.ray(x, y, stratified(k, samples, &mut rng));
+            stats.camera += 1;
+            let hit = self.world.intersect(&ray, f32::INFINITY);
+            let mut recorder = TermRecorder::default();
+            let mut st = PixelState {
+                rng: &mut rng,
+                stats,
+                occluders: &mut occluders,
+            };
+            let depth = self.options.depth;
+            let kind = RayKind::Camera;
+            (self.tracer).trace_observed(
+                &ray,
+                hit.as_ref(),
+                kind,
+                depth,
+                Color::ONE,
+                &mut st,
+                &mut recorder,
+            );
+            sum += recorder.terms.get(term);
+        }
+        sum / samples as f32
     }
 }
 

@@ -3,6 +3,7 @@
 
 use super::aov::Aov;
 use super::camera::render_error;
+use super::terms::TermChange;
 use crate::diagnostics::Diagnostic;
 
 /// Rendering parameters; `Default` gives the course defaults
@@ -33,6 +34,9 @@ pub struct RenderOptions {
     /// Render only this rectangle of the `width × height` image (its pixels
     /// are exactly those of the whole image there); `None`: all of it.
     pub region: Option<Region>,
+    /// Scale one term of the formula at every hit (a deliberately wrong
+    /// render, to compare a student's image with); `None`: the formula.
+    pub term_change: Option<TermChange>,
 }
 
 /// A rectangle of pixels `[x0, x1) × [y0, y1)`, rows counted from the top.
@@ -112,6 +116,7 @@ impl Default for RenderOptions {
             execution: Execution::default(),
             aov: None,
             memory_limit: DEFAULT_MEMORY_LIMIT,
+            term_change: None,
             region: None,
         }
     }

@@ -54,6 +54,7 @@ fn camera(position: DVec3, direction: DVec3, half_angle_deg: f64) -> Camera {
 
 fn sphere(center: DVec3, radius: f64, material: u32) -> Node {
     Node::Shape {
+        origin: None,
         shape: Shape::Sphere { center, radius },
         material,
     }
@@ -72,6 +73,7 @@ fn square(scene: &mut Scene, c: Vec3, a: Vec3, b: Vec3, half: f32, material: u32
         ..Mesh::default()
     });
     Node::Triangles {
+        origins: Vec::new(),
         mesh,
         tris: vec![
             Tri {
@@ -134,6 +136,27 @@ fn head_on_lit_sphere_pixel() {
         "{}",
         out.image.get(0, 0)
     );
+    // Its terms: ambient 0.5·0.2 = 0.1, diffuse A·Kd = (0.25, 0.125, 0),
+    // specular A·Ks·1 = 0.15, nothing emitted, reflected or transmitted,
+    // nothing shadowed.
+    let term = |t: Term| {
+        let o = RenderOptions {
+            aov: Some(Aov::Term(t)),
+            ..options(1, 1)
+        };
+        run(&s, &o).aov.expect("aov").get(0, 0)
+    };
+    assert!(close(term(Term::Ambient), Color::splat(0.1)));
+    assert!(close(term(Term::Diffuse), Color::new(0.25, 0.125, 0.0)));
+    assert!(close(term(Term::Specular), Color::splat(0.15)));
+    for t in [
+        Term::Emissive,
+        Term::Reflected,
+        Term::Transmitted,
+        Term::Shadowed,
+    ] {
+        assert_eq!(term(t), Color::ZERO, "{t:?}");
+    }
     // 8 bits: 127.5+0.5 = 128, 95.625+0.5 -> 96, 63.75+0.5 -> 64.
     assert_eq!(out.image.to_rgb8(), vec![128, 96, 64]);
     // One camera ray, one shadow ray, one reflected ray (Ks = 0.3), nothing transmitted.
@@ -274,6 +297,7 @@ fn total_internal_reflection_drops_the_transmitted_ray() {
         let w = s.add_material(glow(Color::new(0.5, 1.0, 0.5)));
         let wall = square(&mut s, Vec3::new(5.0, 0.0, 0.0), Vec3::Z, Vec3::Y, 50.0, w);
         let cube = Node::Shape {
+            origin: None,
             shape: Shape::Box {
                 center: DVec3::ZERO,
                 size: DVec3::splat(2.0),
@@ -627,4 +651,46 @@ fn packets_of_camera_rays_give_the_pixels_of_single_rays() {
         }
     }
     assert_eq!(out.stats.shadow, stats.shadow);
+}
+
+#[test]
+fn the_terms_add_up_to_the_colour_and_shadowed_is_what_shadows_took() {
+    // The built-in room: a mirror and a glass ball, one light, shadows; every
+    // pixel's six terms sum to its colour, with 4 samples per pixel.
+    let s = default_scene::default_scene();
+    let o = RenderOptions {
+        samples: 4,
+        ..options(48, 36)
+    };
+    let image = run(&s, &o).image;
+    let term = |t: Term| {
+        let o = RenderOptions {
+            aov: Some(Aov::Term(t)),
+            ..o.clone()
+        };
+        run(&s, &o).aov.expect("aov")
+    };
+    let parts = [
+        Term::Emissive,
+        Term::Ambient,
+        Term::Diffuse,
+        Term::Specular,
+        Term::Reflected,
+        Term::Transmitted,
+    ]
+    .map(term);
+    let shadowed = term(Term::Shadowed);
+    let mut some_shadow = 0;
+    for (i, c) in image.pixels.iter().enumerate() {
+        let sum: Color = parts.iter().map(|f| f.pixels[i]).sum();
+        assert!(
+            (sum - *c).abs().max_element() < 1e-5,
+            "pixel {i}: {sum} vs {c}"
+        );
+        let lost = shadowed.pixels[i];
+        assert!(lost.min_element() >= 0.0, "pixel {i}: {lost}");
+        some_shadow += (lost.max_element() > 0.01) as usize;
+    }
+    // The balls shadow the floor.
+    assert!(some_shadow > 20, "{some_shadow} shadowed pixels");
 }

@@ -35,20 +35,42 @@ pub fn phong_specular(m: Vec3, l: Vec3, v: Vec3, shininess: f32) -> f32 {
     v.dot(r).max(0.0).powf(shininess)
 }
 
-/// What one light of diffuse colour `il_diffuse` and specular colour
-/// `il_specular`, arriving from direction `l`, adds at a point seen from `w`
-/// with facing normal `n`, before shadow, attenuation and spot factors:
-/// the front term `Kd·IL_d·max(0, n·l) + Ks·IL_s·spec(n, l)` plus the
-/// back-lighting term of slide 28, `Kt·(Kd·IL_d·max(0, -n·l) + Ks·IL_s·spec(-n, l))`.
-/// For one-colour lights `IL_d = IL_s = IL`, which is SPEC 3's formula.
-pub fn light_response(
+/// The four parts of one light's response (see [`light_response`]): the
+/// front diffuse and specular terms and the back-lighting ones of slide 28
+/// (before their `Kt` factor; zero when `Kt` is zero).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightTerms {
+    /// `Kd·IL_d·max(0, n·l)`.
+    pub diffuse: Color,
+    /// `Ks·IL_s·spec(n, l)`.
+    pub specular: Color,
+    /// `Kd·IL_d·max(0, -n·l)`.
+    pub back_diffuse: Color,
+    /// `Ks·IL_s·spec(-n, l)`.
+    pub back_specular: Color,
+}
+
+impl LightTerms {
+    /// `diffuse + specular + Kt·(back_diffuse + back_specular)`, the sum
+    /// taken in the order `light_response` has always used.
+    pub fn total(&self, transmission: Color) -> Color {
+        let front = self.diffuse + self.specular;
+        if transmission == Color::ZERO {
+            return front;
+        }
+        front + transmission * (self.back_diffuse + self.back_specular)
+    }
+}
+
+/// The parts of [`light_response`], separately.
+pub fn light_terms(
     s: &SurfaceColors,
     n: Vec3,
     w: Vec3,
     l: Vec3,
     il_diffuse: Color,
     il_specular: Color,
-) -> Color {
+) -> LightTerms {
     // Without `Ks` the highlight's `powf` is skipped: a finite exponent
     // in `[0, 1e7)` keeps `spec` finite (its base is at most 1 + a few
     // ulps), so the term is `0·IL_s·0`, the same (signed) zero or NaN as
@@ -60,12 +82,43 @@ pub fn light_response(
         } else {
             phong_specular(m, l, w, s.shininess)
         };
-        s.diffuse * il_diffuse * m.dot(l).max(0.0) + s.specular * il_specular * spec
+        (
+            s.diffuse * il_diffuse * m.dot(l).max(0.0),
+            s.specular * il_specular * spec,
+        )
     };
-    if s.transmission == Color::ZERO {
-        return side(n);
+    let (diffuse, specular) = side(n);
+    let (back_diffuse, back_specular) = if s.transmission == Color::ZERO {
+        (Color::ZERO, Color::ZERO)
+    } else {
+        side(-n)
+    };
+    LightTerms {
+        diffuse,
+        specular,
+        back_diffuse,
+        back_specular,
     }
-    side(n) + s.transmission * side(-n)
+}
+
+/// What one light of diffuse colour `il_diffuse` and specular colour
+/// `il_specular`, arriving from direction `l`, adds at a point seen from `w`
+/// with facing normal `n`, before shadow, attenuation and spot factors:
+/// the front term `Kd·IL_d·max(0, n·l) + Ks·IL_s·spec(n, l)` plus the
+/// back-lighting term of slide 28, `Kt·(Kd·IL_d·max(0, -n·l) + Ks·IL_s·spec(-n, l))`.
+/// For one-colour lights `IL_d = IL_s = IL`, which is SPEC 3's formula.
+/// The tests' statement of the formula; the renderer takes its parts,
+/// [`light_terms`], and their [`LightTerms::total`].
+#[cfg(test)]
+pub fn light_response(
+    s: &SurfaceColors,
+    n: Vec3,
+    w: Vec3,
+    l: Vec3,
+    il_diffuse: Color,
+    il_specular: Color,
+) -> Color {
+    light_terms(s, n, w, l, il_diffuse, il_specular).total(s.transmission)
 }
 
 /// `1 / (ca + la·d + qa·d²)`, or 1 when that denominator is not positive.
@@ -221,6 +274,22 @@ mod tests {
         let s = matte(0.5, 0.25, 0.0, 10.0);
         let c = light_response(&s, Vec3::Z, Vec3::Z, Vec3::Z, Color::ONE, Color::ONE);
         assert!(close(c, Color::splat(0.75)));
+    }
+
+    #[test]
+    fn light_terms_are_the_parts_of_the_response() {
+        // Head-on light with Kd 0.5, Ks 0.25, Kt 0.5 and a light behind:
+        // front: diffuse 0.5·1·1, specular 0.25·1^10; the back side sees
+        // max(0, -n·l) = 0 and spec(-n, l) = 0.
+        let s = matte(0.5, 0.25, 0.5, 10.0);
+        let t = light_terms(&s, Vec3::Z, Vec3::Z, Vec3::Z, Color::ONE, Color::ONE);
+        assert!(close(t.diffuse, Color::splat(0.5)));
+        assert!(close(t.specular, Color::splat(0.25)));
+        assert_eq!(t.back_diffuse, Color::ZERO);
+        let back = light_terms(&s, Vec3::Z, Vec3::Z, -Vec3::Z, Color::ONE, Color::ONE);
+        // Light from behind: back diffuse Kd·1 = 0.5, times Kt in the total: 0.25.
+        assert!(close(back.back_diffuse, Color::splat(0.5)));
+        assert!(close(back.total(s.transmission), Color::splat(0.25)));
     }
 
     #[test]

@@ -1,4 +1,5 @@
 use super::{AnimationId, MaterialId, MeshId, Shape, SubsceneId, Tri};
+use crate::diagnostics::Span;
 use glam::DMat4;
 
 /// The set operation of a [`Node::Csg`] (SPEC 2: intervals along the ray).
@@ -39,6 +40,9 @@ pub enum Node {
         shape: Shape,
         /// Its material.
         material: MaterialId,
+        /// The directive that made it, for the tools that name objects
+        /// (`prism explain`, `prism diff --scene`); `None` when it has none.
+        origin: Option<Span>,
     },
     /// Triangles of one vertex pool, in file order.
     Triangles {
@@ -46,6 +50,9 @@ pub enum Node {
         mesh: MeshId,
         /// The triangles, each with its own material.
         tris: Vec<Tri>,
+        /// The directive of each triangle (as long as `tris`), or empty
+        /// when the triangles are a mesh file's faces, which have none.
+        origins: Vec<Span>,
     },
     /// Children placed by one transform.
     Group {
@@ -84,7 +91,10 @@ impl Node {
                 shape: Shape::Polygon { vertices, normals },
                 ..
             } => own + vertices.capacity() * 24 + normals.as_ref().map_or(0, |n| n.capacity() * 24),
-            Node::Triangles { tris, .. } => own + tris.capacity() * std::mem::size_of::<Tri>(),
+            Node::Triangles { tris, origins, .. } => {
+                own + tris.capacity() * std::mem::size_of::<Tri>()
+                    + origins.capacity() * std::mem::size_of::<Span>()
+            }
             Node::Group { children, .. } | Node::Csg { children, .. } => {
                 own + children.iter().map(Node::memory_bytes).sum::<usize>()
                     + (children.capacity() - children.len()) * own

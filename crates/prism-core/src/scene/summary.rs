@@ -109,11 +109,13 @@ mod tests {
         scene.subscenes.push(Subscene {
             path: "sub.ray".into(),
             root: Node::group(vec![Node::Triangles {
+                origins: Vec::new(),
                 mesh,
                 tris: vec![tri; 2],
             }]),
         });
         let sphere = Node::Shape {
+            origin: None,
             shape: Shape::Sphere {
                 center: DVec3::ZERO,
                 radius: 1.0,

@@ -130,3 +130,31 @@ pub fn automatic_view(
         ..settings
     }
 }
+
+/// `prism explain`'s promise: the value it explains for every pixel is the
+/// one the render stored there, bit for bit (and so is the 8-bit value).
+pub fn assert_explained(
+    prepared: &prism_core::pipeline::Prepared,
+    film: &prism_core::render::Film,
+) {
+    let bytes = film.to_rgb8();
+    for y in 0..film.height {
+        for x in 0..film.width {
+            let e = prepared.explain(x, y).expect("explain");
+            let rendered = film.get(x, y);
+            assert_eq!(
+                e.color.to_array().map(f32::to_bits),
+                rendered.to_array().map(f32::to_bits),
+                "pixel {x},{y}: explained {} but rendered {}",
+                e.color,
+                rendered
+            );
+            let i = 3 * (y * film.width + x) as usize;
+            assert_eq!(
+                e.rgb8,
+                [bytes[i], bytes[i + 1], bytes[i + 2]],
+                "pixel {x},{y}"
+            );
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Comparing a student's image with prism's reference render.
+
+pub mod suspects;

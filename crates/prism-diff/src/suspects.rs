@@ -1,0 +1,325 @@
+//! Why a student's image differs from the reference, found by rendering
+//! the reference with one thing changed at a time and seeing which change
+//! the student's image matches (`prism diff mine.png --scene scene.ray`).
+//!
+//! The changes are the mistakes course tracers make: one term of the
+//! slides' formula missing or counted twice at every hit, no
+//! shadows, too little recursion, the refractive index the wrong way up or
+//! ignored, rows or columns mirrored, red and blue swapped, a gamma curve
+//! applied or removed. Where the differing pixels lie is told by the
+//! object-id AOV, by the directive (file:line) of each object.
+
+use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
+use prism_core::reader::LoadOptions;
+use prism_core::render::{Aov, Control, Film, Term, TermChange};
+use prism_core::scene::{Color, Scene};
+use prism_core::Error;
+
+/// An image the student's tracer might have made, and what would make it.
+#[derive(Clone, Debug)]
+pub struct Suspect {
+    /// The change, as a sentence ends: "with the specular term removed".
+    pub change: String,
+    /// Its 8-bit RGB pixels, row 0 at the top.
+    pub rgb8: Vec<u8>,
+}
+
+/// The reference render, what can be changed about it, and the objects
+/// behind its pixels.
+pub struct Suspects {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// The reference's 8-bit pixels.
+    pub reference: Vec<u8>,
+    /// Each pixel's object (file order), `None` for the background.
+    pub objects: Vec<Option<u32>>,
+    /// Each object's description (`` `#shape_sphere` at scene.ray:14 ``),
+    /// by object number.
+    pub names: Vec<String>,
+    /// The alternatives, in the order tried.
+    pub suspects: Vec<Suspect>,
+}
+
+/// How one candidate image compares with the student's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fit {
+    /// Fraction of pixels whose three channels are all within the tolerance.
+    pub within: f64,
+    /// Mean absolute difference, in levels, over all channels.
+    pub mean: f64,
+}
+
+/// Compares two 8-bit RGB buffers of the same size.
+pub fn fit(a: &[u8], b: &[u8], tolerance: u8) -> Fit {
+    let pixels = (a.len() / 3).max(1);
+    let mut within = 0usize;
+    let mut total = 0u64;
+    for (p, q) in a.chunks_exact(3).zip(b.chunks_exact(3)) {
+        let d = [0, 1, 2].map(|c| p[c].abs_diff(q[c]));
+        within += d.iter().all(|&d| d <= tolerance) as usize;
+        total += d.iter().map(|&d| d as u64).sum::<u64>();
+    }
+    Fit {
+        within: within as f64 / pixels as f64,
+        mean: total as f64 / (3 * pixels) as f64,
+    }
+}
+
+impl Suspects {
+    /// Renders the reference of `input` with `settings`, its object ids,
+    /// its terms, and each changed render. Costs about a dozen renders.
+    pub fn new(input: &SceneInput, settings: &RenderSettings) -> Result<Suspects, Error> {
+        let control = Control::default();
+        let reference = Prepared::new(input, settings)?;
+        let image = reference.render(&control)?.image;
+        let (width, height) = (image.width, image.height);
+        let with_aov = |aov| RenderSettings {
+            aov: Some(aov),
+            ..settings.clone()
+        };
+        let ids = Prepared::new(input, &with_aov(Aov::Id))?
+            .render(&control)?
+            .aov
+            .map(|(_, f)| f)
+            .ok_or(Error::Render {
+                message: "the renderer returned no object ids".into(),
+                notes: Vec::new(),
+            })?;
+        let objects: Vec<Option<u32>> = (ids.pixels.iter())
+            .map(|c| (c.x >= 0.0).then_some(c.x as u32))
+            .collect();
+        let count = objects.iter().flatten().max().map_or(0, |&m| m + 1);
+        let names = (0..count)
+            .map(|o| reference.object_source(o).to_string())
+            .collect();
+
+        let reference_rgb8 = image.to_rgb8();
+        let mut suspects = Vec::new();
+        for (term, name) in [
+            (Term::Emissive, "emissive"),
+            (Term::Ambient, "ambient"),
+            (Term::Diffuse, "diffuse"),
+            (Term::Specular, "specular"),
+            (Term::Reflected, "reflected"),
+            (Term::Transmitted, "transmitted"),
+        ] {
+            for (factor, how) in [(0.0, "removed"), (2.0, "counted twice")] {
+                let s = RenderSettings {
+                    term_change: Some(TermChange { term, factor }),
+                    ..settings.clone()
+                };
+                let rgb8 = Prepared::new(input, &s)?.render(&control)?.rgb8();
+                // A term the scene does not have changes nothing.
+                if rgb8 == reference_rgb8 {
+                    break;
+                }
+                suspects.push(Suspect {
+                    change: format!("with the {name} term {how}"),
+                    rgb8,
+                });
+            }
+        }
+        // Shadows, recursion depth and the index: whole renders changed.
+        let scene = load(input, settings)?;
+        let render = |scene: Scene, s: &RenderSettings| -> Result<Vec<u8>, Error> {
+            Ok(Prepared::from_scene(scene, s)?.render(&control)?.rgb8())
+        };
+        if settings.shadows {
+            let s = RenderSettings {
+                shadows: false,
+                ..settings.clone()
+            };
+            suspects.push(Suspect {
+                change: "without shadows".into(),
+                rgb8: render(scene.clone(), &s)?,
+            });
+        }
+        for depth in 0..settings.depth.min(3) {
+            let s = RenderSettings {
+                depth,
+                ..settings.clone()
+            };
+            suspects.push(Suspect {
+                change: format!("with recursion depth {depth}"),
+                rgb8: render(scene.clone(), &s)?,
+            });
+        }
+        let refracts = |m: &prism_core::scene::Material| {
+            m.transmission != Color::ZERO && m.ior > 0.0 && m.ior != 1.0
+        };
+        if scene.materials.iter().any(refracts) {
+            for (change, f) in [
+                (
+                    "with the refractive index the wrong way up (n₂/n₁ for n₁/n₂)",
+                    (|n: f32| 1.0 / n) as fn(f32) -> f32,
+                ),
+                ("without refraction (index 1)", |_| 1.0),
+            ] {
+                let mut changed = scene.clone();
+                for m in changed.materials.iter_mut().filter(|m| refracts(m)) {
+                    m.ior = f(m.ior);
+                }
+                suspects.push(Suspect {
+                    change: change.into(),
+                    rgb8: render(changed, settings)?,
+                });
+            }
+        }
+        let reference = reference_rgb8;
+        for (change, rgb8) in pixel_changes(&image, &reference) {
+            suspects.push(Suspect {
+                change: change.into(),
+                rgb8,
+            });
+        }
+        Ok(Suspects {
+            width,
+            height,
+            reference,
+            objects,
+            names,
+            suspects,
+        })
+    }
+
+    /// The best explanation of `student` (same size as the reference), if
+    /// one change makes the reference match it far better than it does
+    /// unchanged.
+    pub fn best_change(&self, student: &[u8], tolerance: u8) -> Option<(&Suspect, Fit)> {
+        let plain = fit(&self.reference, student, tolerance);
+        // The first of equally good fits wins: the list goes from the
+        // simpler mistakes to the rarer ones.
+        let mut best: Option<(&Suspect, Fit)> = None;
+        for s in &self.suspects {
+            let f = fit(&s.rgb8, student, tolerance);
+            if best.is_none_or(|(_, b)| (f.within, -f.mean) > (b.within, -b.mean)) {
+                best = Some((s, f));
+            }
+        }
+        let (best, f) = best?;
+        // Most of what differs must go away: three quarters of the pixels
+        // that were out of tolerance come within it, and the mean error at
+        // least halves.
+        let closes = f.within - plain.within >= 0.75 * (1.0 - plain.within);
+        (closes && f.mean <= 0.5 * plain.mean && plain.within < 1.0).then_some((best, f))
+    }
+
+    /// The objects under the pixels where `student` differs from the
+    /// reference beyond `tolerance`, most first: (description, share of
+    /// the differing pixels). The background is named "the background".
+    pub fn differing_objects(&self, student: &[u8], tolerance: u8) -> Vec<(String, f64)> {
+        let mut counts = std::collections::HashMap::<Option<u32>, usize>::new();
+        let mut differing = 0usize;
+        for ((p, q), object) in (self.reference.chunks_exact(3))
+            .zip(student.chunks_exact(3))
+            .zip(&self.objects)
+        {
+            if (0..3).any(|c| p[c].abs_diff(q[c]) > tolerance) {
+                differing += 1;
+                *counts.entry(*object).or_default() += 1;
+            }
+        }
+        let mut out: Vec<(String, f64)> = counts
+            .into_iter()
+            .map(|(object, n)| {
+                let name = match object {
+                    Some(o) => (self.names.get(o as usize).cloned())
+                        .unwrap_or_else(|| format!("object {o}")),
+                    None => "the background".into(),
+                };
+                (name, n as f64 / differing.max(1) as f64)
+            })
+            .collect();
+        out.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        out
+    }
+
+    /// One line for a student: where the differences lie and what explains
+    /// them; `None` when the images agree within `tolerance`.
+    pub fn attribution(&self, student: &[u8], tolerance: u8) -> Option<String> {
+        let objects = self.differing_objects(student, tolerance);
+        let (top, share) = objects.first()?;
+        let mut line = format!("{:.0} % of differing pixels lie on {top}", 100.0 * share);
+        if let Some((second, share)) = objects.get(1).filter(|(_, s)| *s >= 0.1) {
+            line += &format!(", {:.0} % on {second}", 100.0 * share);
+        }
+        match self.best_change(student, tolerance) {
+            Some((s, f)) => line += &format!(
+                "; your image matches the reference {} ({:.1} % of pixels within {tolerance} levels)",
+                s.change,
+                100.0 * f.within
+            ),
+            None => line += "; no single change to the reference explains the difference",
+        }
+        Some(line)
+    }
+}
+
+/// The scene as loaded, before the world is built (its meshes intact), so
+/// changed copies can be built.
+fn load(input: &SceneInput, settings: &RenderSettings) -> Result<Scene, Error> {
+    let loaded = input.load(&LoadOptions {
+        strict: settings.strict,
+    });
+    loaded.result.map_err(|e| Error::Scene {
+        diagnostics: vec![e],
+        sources: loaded.sources,
+    })
+}
+
+/// The changes made to the finished image: mirrored, channels swapped, a
+/// gamma curve applied to the linear values or taken off them.
+fn pixel_changes(image: &Film, rgb8: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
+    let (w, h) = (image.width as usize, image.height as usize);
+    let pixel = |x: usize, y: usize| &rgb8[3 * (y * w + x)..3 * (y * w + x) + 3];
+    let remap = |f: &dyn Fn(usize, usize) -> (usize, usize)| -> Vec<u8> {
+        let mut out = Vec::with_capacity(rgb8.len());
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = f(x, y);
+                out.extend_from_slice(pixel(sx, sy));
+            }
+        }
+        out
+    };
+    let curve = |g: f32| {
+        let mut f = image.clone();
+        for p in &mut f.pixels {
+            *p = p.clamp(Color::ZERO, Color::ONE).powf(g);
+        }
+        f.to_rgb8()
+    };
+    vec![
+        (
+            "upside down (rows in the wrong order)",
+            remap(&|x, y| (x, h - 1 - y)),
+        ),
+        ("mirrored left to right", remap(&|x, y| (w - 1 - x, y))),
+        (
+            "with red and blue swapped",
+            rgb8.chunks_exact(3)
+                .flat_map(|p| [p[2], p[1], p[0]])
+                .collect(),
+        ),
+        ("with a gamma of 2.2 applied (c^(1/2.2))", curve(1.0 / 2.2)),
+        ("with a gamma of 2.2 taken off (c^2.2)", curve(2.2)),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_counts_pixels_within_and_the_mean_level() {
+        let a = [10, 10, 10, 200, 0, 0];
+        let b = [12, 10, 10, 190, 0, 0];
+        // Pixel 0 within 2; pixel 1 off by 10 in red: within 1/2; mean (2 + 10)/6.
+        let f = fit(&a, &b, 2);
+        assert_eq!(f.within, 0.5);
+        assert!((f.mean - 2.0).abs() < 1e-12);
+        assert_eq!(fit(&a, &a, 0).within, 1.0);
+    }
+}
