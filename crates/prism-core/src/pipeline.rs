@@ -202,6 +202,9 @@ pub struct Timings {
 pub struct Rendered {
     /// Linear, unclamped RGB, row 0 at the top.
     pub image: Film,
+    /// The image as 8-bit RGB, row 0 at the top, as SPEC 5 stores it
+    /// (`image.to_rgb8()`, made during the render).
+    pub rgb8: Vec<u8>,
     /// The auxiliary image asked for, raw values (see [`crate::render::aov`]).
     pub aov: Option<(Aov, Film)>,
     /// Rays traced, by kind.
@@ -212,13 +215,6 @@ pub struct Rendered {
     pub diagnostics: Vec<Diagnostic>,
     /// The files read, to print the diagnostics with.
     pub sources: SourceMap,
-}
-
-impl Rendered {
-    /// The image as 8-bit RGB, row 0 at the top, as SPEC 5 stores it.
-    pub fn rgb8(&self) -> Vec<u8> {
-        self.image.to_rgb8()
-    }
 }
 
 /// A scene loaded and built, ready to render.
@@ -305,6 +301,7 @@ impl Prepared {
         let out = render::render(&self.scene, &self.world, &self.options, control)?;
         Ok(Rendered {
             image: out.image,
+            rgb8: out.rgb8,
             aov: self.options.aov.zip(out.aov),
             stats: out.stats,
             timings: Timings {

@@ -131,11 +131,11 @@ fn a_scene_in_memory_renders_the_bytes_it_renders_from_disk() {
         &Control::default(),
     )
     .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(from_memory.rgb8(), from_disk.rgb8());
+    assert_eq!(from_memory.rgb8, from_disk.rgb8);
 
     // The texture, the included floor and the OBJ box all show: blue and
     // yellow texels on the floor, the MTL's red on the box.
-    let rgb: Vec<u32> = from_memory.rgb8().into_iter().map(u32::from).collect();
+    let rgb: Vec<u32> = from_memory.rgb8.iter().copied().map(u32::from).collect();
     let has = |f: &dyn Fn(&[u32]) -> bool| rgb.chunks_exact(3).any(f);
     assert!(
         has(&|p| p[2] > 2 * p[0].max(p[1]) && p[2] > 60),
@@ -212,7 +212,7 @@ fn the_callers_thread_renders_depth_20_on_a_small_stack() {
         .stack_size(256 << 10)
         .spawn({
             let (input, settings) = (input.clone(), settings.clone());
-            move || render_scene(&input, &settings, &Control::default()).map(|r| r.rgb8())
+            move || render_scene(&input, &settings, &Control::default()).map(|r| r.rgb8)
         })
         .unwrap()
         .join()
@@ -223,7 +223,7 @@ fn the_callers_thread_renders_depth_20_on_a_small_stack() {
         ..settings
     };
     let out = render_scene(&input, &pooled, &Control::default()).unwrap();
-    assert_eq!(on_small_stack, out.rgb8());
+    assert_eq!(on_small_stack, out.rgb8);
     // Each camera ray was reflected 20 times.
     assert_eq!(out.stats.reflected, 20 * 32 * 24);
 }
@@ -272,7 +272,7 @@ fn prepared_worlds_render_again_with_the_same_bytes() {
     let p = Prepared::new(&SceneInput::Builtin, &small(40, 30)).unwrap();
     let a = p.render(&Control::default()).unwrap();
     let b = p.render(&Control::default()).unwrap();
-    assert_eq!(a.rgb8(), b.rgb8());
+    assert_eq!(a.rgb8, b.rgb8);
     assert_eq!((p.options().width, p.options().height), (40, 30));
 }
 
@@ -310,4 +310,7 @@ fn a_region_has_the_pixels_of_the_whole_image_there() {
         }
     }
     assert_eq!(part.stats.camera, 4 * 48 * 63);
+    // The 8-bit image made during the render is the region's.
+    assert_eq!(part.rgb8, part.image.to_rgb8());
+    assert_eq!(whole.rgb8, whole.image.to_rgb8());
 }

@@ -110,7 +110,7 @@ impl Suspects {
                     term_change: Some(TermChange { term, factor }),
                     ..settings.clone()
                 };
-                let rgb8 = Prepared::new(input, &s)?.render(&control)?.rgb8();
+                let rgb8 = Prepared::new(input, &s)?.render(&control)?.rgb8;
                 // A term the scene does not have changes nothing.
                 if rgb8 == reference_rgb8 {
                     break;
@@ -124,7 +124,7 @@ impl Suspects {
         // Shadows, recursion depth and the index: whole renders changed.
         let scene = load(input, settings)?;
         let render = |scene: Scene, s: &RenderSettings| -> Result<Vec<u8>, Error> {
-            Ok(Prepared::from_scene(scene, s)?.render(&control)?.rgb8())
+            Ok(Prepared::from_scene(scene, s)?.render(&control)?.rgb8)
         };
         if settings.shadows {
             let s = RenderSettings {

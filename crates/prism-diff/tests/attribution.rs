@@ -37,7 +37,7 @@ fn render(scene: Scene, settings: &RenderSettings) -> Vec<u8> {
     Prepared::from_scene(scene, settings)
         .and_then(|p| p.render(&Control::default()))
         .expect("render")
-        .rgb8()
+        .rgb8
 }
 
 fn named(suspects: &Suspects, student: &[u8], expected: &str) {

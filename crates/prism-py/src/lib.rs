@@ -262,11 +262,13 @@ impl Image {
 }
 
 impl Image {
-    /// The Python object of a render's films: the 8-bit image made from
-    /// `image` (SPEC 5), `image` itself and the AOV handed to numpy.
+    /// The Python object of a render's films: the 8-bit image `rgb8` (made
+    /// from `image` as SPEC 5 says), `image` itself and the AOV, all handed
+    /// to numpy without a copy.
     fn new(
         py: Python<'_>,
         image: Film,
+        rgb8: Vec<u8>,
         aov: Option<(Aov, Film)>,
         stats: PyObject,
         diagnostics: PyObject,
@@ -278,7 +280,7 @@ impl Image {
         }
         let (w, h) = (image.width, image.height);
         Ok(Image {
-            rgb8: PyArray1::from_vec_bound(py, image.to_rgb8())
+            rgb8: PyArray1::from_vec_bound(py, rgb8)
                 .reshape([h as usize, w as usize, 3])?
                 .into_any()
                 .unbind(),
@@ -457,7 +459,14 @@ fn render(
         [t.load, t.build, t.render].map(|d| d.as_secs_f64()),
     )?;
     let diagnostics = diagnostics(py, &rendered.diagnostics, &rendered.sources)?;
-    Image::new(py, rendered.image, rendered.aov, stats, diagnostics)
+    Image::new(
+        py,
+        rendered.image,
+        rendered.rgb8,
+        rendered.aov,
+        stats,
+        diagnostics,
+    )
 }
 
 /// Renders `prepared` on a thread of its own while this one, the
@@ -648,13 +657,9 @@ fn image_from_rgb(
     stats: Bound<'_, PyDict>,
 ) -> PyResult<Image> {
     let diagnostics = PyList::empty_bound(py).into_any().unbind();
-    Image::new(
-        py,
-        film_of(&rgb)?,
-        None,
-        stats.into_any().unbind(),
-        diagnostics,
-    )
+    let film = film_of(&rgb)?;
+    let rgb8 = film.to_rgb8();
+    Image::new(py, film, rgb8, None, stats.into_any().unbind(), diagnostics)
 }
 
 #[pymodule]

@@ -50,15 +50,19 @@ impl Film {
     /// 8-bit RGB bytes, row 0 first, each channel clamped to \[0,1\] and
     /// stored as `floor(255·c + 0.5)`, NaN as 0 (SPEC 5).
     pub fn to_rgb8(&self) -> Vec<u8> {
-        // Sized up front: `flat_map` cannot tell `collect` its length, and
-        // growing a 4K frame's 25 MB by doubling cost more than the
-        // quantising.
-        let mut out = Vec::with_capacity(3 * self.pixels.len());
-        for c in &self.pixels {
-            out.extend_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
-        }
-        out
+        quantize_all(&self.pixels)
     }
+}
+
+/// `pixels` as 8-bit RGB bytes, each channel [`quantize`]d.
+pub fn quantize_all(pixels: &[Color]) -> Vec<u8> {
+    // Sized up front: `flat_map` cannot tell `collect` its length, and
+    // growing a 4K frame's 25 MB by doubling cost more than the quantising.
+    let mut out = Vec::with_capacity(3 * pixels.len());
+    for c in pixels {
+        out.extend_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
+    }
+    out
 }
 
 /// One channel to 8 bits: clamp to \[0,1\], then `floor(255·c + 0.5)` (halves

@@ -62,6 +62,9 @@ const WORKER_STACK: usize = 16 << 20;
 pub(crate) struct Rendered {
     /// Linear, unclamped RGB, row 0 at the top.
     pub image: Film,
+    /// `image` as 8-bit RGB ([`Film::to_rgb8`]), made tile by tile on the
+    /// render's threads rather than in a pass over the frame afterwards.
+    pub rgb8: Vec<u8>,
     /// The auxiliary image asked for with [`RenderOptions::aov`] (raw values,
     /// see [`aov`]).
     pub aov: Option<Film>,
@@ -89,6 +92,7 @@ pub(crate) fn render(
 
     let region = options.region();
     let image = Mutex::new(Film::new(region.width(), region.height()));
+    let rgb8 = Mutex::new(vec![0u8; 3 * region.pixels() as usize]);
     let aov = Mutex::new(
         options
             .aov
@@ -109,7 +113,9 @@ pub(crate) fn render(
             return None;
         }
         let out = job.render(tile);
+        let bytes = film::quantize_all(&out.pixels);
         store(&image, region, tile, &out.pixels);
+        copy_tile_bytes(&mut lock(&rgb8), region, tile, &bytes);
         if let Some(film) = lock(&aov).as_mut() {
             copy_tile(film, region, tile, &out.aov);
         }
@@ -146,6 +152,7 @@ pub(crate) fn render(
     let stats = stats.ok_or(Error::Cancelled)?;
     Ok(Rendered {
         image: image.into_inner().unwrap_or_else(|e| e.into_inner()),
+        rgb8: rgb8.into_inner().unwrap_or_else(|e| e.into_inner()),
         aov: aov.into_inner().unwrap_or_else(|e| e.into_inner()),
         stats,
     })
@@ -328,6 +335,16 @@ fn copy_tile(film: &mut Film, region: Region, tile: Tile, pixels: &[Color]) {
         let start =
             (row - region.y0) as usize * film.width as usize + (tile.x0 - region.x0) as usize;
         film.pixels[start..start + tw].copy_from_slice(src);
+    }
+}
+
+/// `copy_tile` for the 8-bit image: three bytes per pixel.
+fn copy_tile_bytes(bytes: &mut [u8], region: Region, tile: Tile, tile_bytes: &[u8]) {
+    let tw = 3 * (tile.x1 - tile.x0) as usize;
+    let width = 3 * region.width() as usize;
+    for (row, src) in (tile.y0..tile.y1).zip(tile_bytes.chunks_exact(tw)) {
+        let start = (row - region.y0) as usize * width + 3 * (tile.x0 - region.x0) as usize;
+        bytes[start..start + tw].copy_from_slice(src);
     }
 }
 

@@ -97,9 +97,13 @@ fn options(width: u32, height: u32) -> RenderOptions {
     }
 }
 
+/// Renders, and checks that the 8-bit image made tile by tile is the
+/// film's `to_rgb8`.
 fn run(scene: &Scene, o: &RenderOptions) -> Rendered {
     let world = World::build(scene, 0.0).expect("world");
-    render(scene, &world, o, &Control::default()).expect("render")
+    let out = render(scene, &world, o, &Control::default()).expect("render");
+    assert_eq!(out.rgb8, out.image.to_rgb8());
+    out
 }
 
 fn close(a: Color, b: Color) -> bool {
