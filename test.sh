@@ -11,7 +11,7 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install --quiet --upgrade pip
-"$venv/bin/pip" install --quiet numpy pytest "dask[distributed]"
+"$venv/bin/pip" install --quiet numpy pytest "dask[distributed]" nbclient nbformat ipykernel
 "$venv/bin/pip" install --quiet --force-reinstall --no-deps ./crates/prism-py
 # The tests compare with the command line's output: it was built by cargo test.
 "$venv/bin/python" -m pytest -q crates/prism-py/tests
