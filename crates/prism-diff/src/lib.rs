@@ -1,0 +1,26 @@
+//! Image comparison for prism: how far a student's image is from the
+//! reference, where, and (when it can tell) why.
+//!
+//! * [`picture`]: reading PNG, PPM, BMP, TGA, JPEG, PFM and EXR as 8-bit RGB;
+//! * [`metrics`]: within-tolerance fractions, mean and max difference,
+//!   PSNR, SSIM and ꟻLIP, per channel and overall;
+//! * [`heatmap`]: the ꟻLIP error map as a picture;
+//! * [`attribute`]: the likely cause of a difference, as one sentence;
+//! * [`report`]: `prism diff`'s text and JSON;
+//! * [`manifest`], [`grade`], [`html`]: `prism grade` for a whole class.
+//!
+//! The `prism` command is a thin layer over this crate.
+
+#![deny(missing_docs)]
+
+pub mod attribute;
+pub mod grade;
+pub mod heatmap;
+pub mod html;
+pub mod manifest;
+pub mod metrics;
+pub mod picture;
+pub mod report;
+
+pub use metrics::{compare, Comparison, Metrics, Thresholds};
+pub use picture::{Picture, ReadError};
