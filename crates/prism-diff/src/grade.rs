@@ -186,8 +186,9 @@ pub fn grade(
         .num_threads(options.threads.unwrap_or(0))
         .build()
         .map_err(|e| GradeError::Internal(format!("cannot start the worker threads: {e}")))?;
-    let references = references(&scenes, options)?;
+    // The folder first: a mistyped name should not wait for the renders.
     let students = students(submissions)?;
+    let references = references(&scenes, options)?;
     let tasks: Vec<(usize, usize)> = (0..students.len())
         .flat_map(|s| (0..references.len()).map(move |r| (s, r)))
         .collect();

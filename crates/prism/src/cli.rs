@@ -22,6 +22,10 @@ pub enum Command {
     Check(CheckArgs),
     /// Describe a scene: dialect, counts, bounding box, camera, files, memory.
     Info(InfoArgs),
+    /// Compare two images: within-N, mean/max difference, PSNR, SSIM, FLIP.
+    Diff(DiffArgs),
+    /// Grade a class: every student's images against the scenes' references.
+    Grade(GradeArgs),
 }
 
 #[derive(ClapArgs)]
@@ -96,4 +100,38 @@ pub struct RenderArgs {
     /// Treat warnings as errors.
     #[arg(long)]
     pub strict: bool,
+}
+
+#[derive(ClapArgs)]
+pub struct DiffArgs {
+    /// The reference image (.png .ppm .bmp .tga .jpg .pfm .exr).
+    pub reference: PathBuf,
+    /// The image compared with it.
+    pub test: PathBuf,
+    /// Levels (0-255) a channel may differ by and still count as within.
+    #[arg(long, default_value_t = 2)]
+    pub tolerance: u8,
+    /// Fraction of pixels that must be within for the images to agree.
+    #[arg(long, default_value_t = 0.995)]
+    pub min_within: f64,
+    /// Write the reference, the image and the FLIP heatmap side by side.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(ClapArgs)]
+pub struct GradeArgs {
+    /// The manifest (TOML): scenes, sizes, options, tolerance, points.
+    pub manifest: PathBuf,
+    /// The submissions: one folder per student, images named after the scenes.
+    pub submissions: PathBuf,
+    /// Where grades.csv, totals.csv, report.html and the reference cache go.
+    #[arg(short, long, default_value = "grades")]
+    pub output: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }

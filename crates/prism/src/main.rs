@@ -1,10 +1,13 @@
 //! `prism`: a thin command line over prism-core.
 //!
 //! Exit status: 0 success, 2 bad input (the scene, an option), 1 internal
-//! failure (an I/O error writing output, or a bug).
+//! failure (an I/O error writing output, or a bug); `prism diff` exits 3
+//! when the images differ.
 
 mod check;
 mod cli;
+mod diff;
+mod grade;
 mod info;
 mod render;
 mod view_args;
@@ -19,6 +22,8 @@ pub enum Failure {
     BadInput,
     /// Something else went wrong (message to print).
     Internal(String),
+    /// `prism diff`: the images differ (the report was printed).
+    Differ,
 }
 
 fn main() -> ExitCode {
@@ -30,6 +35,7 @@ fn main() -> ExitCode {
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(Failure::BadInput)) => ExitCode::from(2),
+        Ok(Err(Failure::Differ)) => ExitCode::from(3),
         Ok(Err(Failure::Internal(msg))) => {
             eprintln!("prism: error: {msg}");
             ExitCode::from(1)
@@ -43,5 +49,7 @@ fn run(args: cli::Args) -> Result<(), Failure> {
         cli::Command::Check(a) => check::run(&a),
         cli::Command::Info(a) => info::run(&a),
         cli::Command::Render(a) => render::run(&a),
+        cli::Command::Diff(a) => diff::run(&a),
+        cli::Command::Grade(a) => grade::run(&a),
     }
 }

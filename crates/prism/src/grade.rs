@@ -1,0 +1,66 @@
+//! `prism grade MANIFEST SUBMISSIONS [-o OUTDIR] [--threads N]`
+
+use crate::cli::GradeArgs;
+use crate::Failure;
+use prism_diff::grade::{self, GradeError, GradeOptions, Outcome};
+use prism_diff::html;
+use std::time::Instant;
+
+pub fn run(args: &GradeArgs) -> Result<(), Failure> {
+    let started = Instant::now();
+    let out = &args.output;
+    std::fs::create_dir_all(out)
+        .map_err(|e| Failure::Internal(format!("cannot make {}: {e}", out.display())))?;
+    let options = GradeOptions {
+        threads: args.threads,
+        cache_dir: out.join("cache"),
+    };
+    let grades =
+        grade::grade(&args.manifest, &args.submissions, &options).map_err(|e| match e {
+            GradeError::Scenes(diagnostics) => {
+                for d in diagnostics {
+                    eprint!("{d}");
+                }
+                eprintln!("prism: error: no image was graded: fix the scenes above first");
+                Failure::BadInput
+            }
+            GradeError::Manifest(_) | GradeError::Submissions(..) => {
+                eprintln!("prism: error: {e}");
+                Failure::BadInput
+            }
+            GradeError::Internal(m) => Failure::Internal(m),
+        })?;
+    for r in &grades.references {
+        for w in &r.warnings {
+            eprint!("{w}");
+        }
+    }
+    let files = [
+        ("grades.csv", grade::csv(&grades)),
+        ("totals.csv", grade::totals_csv(&grades)),
+        ("report.html", html::report(&grades)),
+    ];
+    for (name, text) in &files {
+        let path = out.join(name);
+        grade::write_atomically(&path, text.as_bytes())
+            .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let passed = grades
+        .cells
+        .iter()
+        .filter(|c| c.outcome == Outcome::Pass)
+        .count();
+    let rendered = grades.references.iter().filter(|r| !r.from_cache).count();
+    eprintln!(
+        "{}: {} students × {} scenes, {} of {} images pass; {} references rendered, {} from the cache; {:.2} s",
+        out.display(),
+        grades.students.len(),
+        grades.references.len(),
+        passed,
+        grades.cells.len(),
+        rendered,
+        grades.references.len() - rendered,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
