@@ -142,7 +142,8 @@ pub struct Cell {
     pub points: f64,
     /// Points a pass earns.
     pub max_points: f64,
-    /// The image graded, when one was found.
+    /// The image graded, when one was found, relative to the submissions
+    /// folder (`alice/spheres.png`).
     pub file: Option<PathBuf>,
     /// The numbers, when the image was compared.
     pub metrics: Option<Metrics>,
@@ -428,7 +429,7 @@ fn grade_cell(student: &Student, root: &Path, reference: &Reference) -> Cell {
             return cell;
         }
     };
-    cell.file = Some(path.clone());
+    cell.file = Some(path.strip_prefix(root).unwrap_or(&path).to_path_buf());
     let picture = match Picture::open(&path) {
         Ok(p) => p,
         Err(e) => {
