@@ -15,3 +15,8 @@ fi
 "$venv/bin/pip" install --quiet --force-reinstall --no-deps ./crates/prism-py
 # The tests compare with the command line's output: it was built by cargo test.
 "$venv/bin/python" -m pytest -q crates/prism-py/tests
+
+# prism grade's report in a real browser: Debian's Chromium (.ci/run
+# installs it), driven by Playwright's Python client; no browser download.
+"$venv/bin/pip" install --quiet playwright
+"$venv/bin/python" -m pytest -q crates/prism-diff/tests/browser

@@ -44,7 +44,7 @@ pub fn report(g: &Grades) -> String {
             out,
             "<tr><td>{}</td><td>{}</td><td>{}×{}</td><td data-v=\"{}\">{}</td><td data-v=\"{}\">{}</td><td data-v=\"{}\">{}</td><td data-v=\"{n_pass}\">{n_pass} of {}</td><td><img alt=\"reference {}\" data-ref=\"{i}\"></td></tr>",
             esc(&s.name),
-            esc(&s.path.display().to_string()),
+            esc(&s.file.display().to_string()),
             r.picture.width,
             r.picture.height,
             s.tolerance,
@@ -219,6 +219,7 @@ const HEAD: &str = r#"<!DOCTYPE html>
 body { font: 14px/1.4 system-ui, sans-serif; margin: 1.5em; color: #222; }
 table { border-collapse: collapse; margin-bottom: 2em; }
 th, td { border: 1px solid #ccc; padding: 3px 6px; text-align: left; vertical-align: middle; }
+td:nth-child(n+4):nth-child(-n+10) { white-space: nowrap; }
 th { background: #eee; cursor: pointer; user-select: none; white-space: nowrap; }
 th[aria-sort="ascending"]::after { content: " ▲"; }
 th[aria-sort="descending"]::after { content: " ▼"; }

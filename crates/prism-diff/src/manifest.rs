@@ -82,6 +82,8 @@ pub struct GradedScene {
     pub name: String,
     /// The scene file.
     pub path: PathBuf,
+    /// The scene file as the manifest names it (what the report shows).
+    pub file: PathBuf,
     /// How the reference is rendered.
     pub settings: RenderSettings,
     /// Tolerance in levels.
@@ -159,6 +161,7 @@ pub fn parse(text: &str, base: &Path) -> Result<Vec<GradedScene>, String> {
         let d = RenderSettings::default();
         out.push(GradedScene {
             path: base.join(&s.path),
+            file: s.path.clone(),
             settings: RenderSettings {
                 width: s.width.or(m.width),
                 height: s.height.or(m.height),
