@@ -4,7 +4,6 @@
 //! small thumbnails of them for the grading report.
 
 use crate::picture::Picture;
-use image::imageops::FilterType;
 use image::RgbImage;
 use std::sync::OnceLock;
 
@@ -65,7 +64,9 @@ pub fn thumbnail_size(w: u32, h: u32, max_w: u32, max_h: u32) -> (u32, u32) {
     )
 }
 
-/// A picture scaled down to fit `max_w × max_h` (area-averaged).
+/// A picture scaled down to fit `max_w × max_h` (area-averaged, the
+/// `image` crate's fast integer thumbnail: a class's report makes
+/// thousands).
 pub fn thumbnail(p: &Picture, max_w: u32, max_h: u32) -> Picture {
     let (tw, th) = thumbnail_size(p.width, p.height, max_w, max_h);
     if (tw, th) == (p.width, p.height) {
@@ -76,7 +77,7 @@ pub fn thumbnail(p: &Picture, max_w: u32, max_h: u32) -> Picture {
     }
     match RgbImage::from_raw(p.width, p.height, p.rgb8.clone()) {
         Some(img) => {
-            let small = image::imageops::resize(&img, tw, th, FilterType::Triangle);
+            let small = image::imageops::thumbnail(&img, tw, th);
             Picture {
                 width: tw,
                 height: th,
