@@ -1,3 +1,30 @@
-//! Comparing a student's image with prism's reference render.
+//! Image comparison for prism: how far a student's image is from the
+//! reference, where, and (when it can tell) why.
+//!
+//! * [`picture`]: reading PNG, PPM, BMP, TGA, JPEG, PFM and EXR as 8-bit RGB;
+//! * [`metrics`]: within-tolerance fractions, mean and max difference,
+//!   PSNR, SSIM and ꟻLIP, per channel and overall;
+//! * [`heatmap`]: the ꟻLIP error map as a picture;
+//! * [`attribute`]: the likely cause of a difference, as one sentence;
+//! * [`suspects`]: the causes only a render of the scene can tell (a term
+//!   of the formula, shadows, depth, the refractive index), and where the
+//!   differing pixels lie, by object;
+//! * [`report`]: `prism diff`'s text and JSON;
+//! * [`manifest`], [`grade`], [`html`]: `prism grade` for a whole class.
+//!
+//! The `prism` command is a thin layer over this crate.
 
+#![deny(missing_docs)]
+
+pub mod attribute;
+pub mod grade;
+pub mod heatmap;
+pub mod html;
+pub mod manifest;
+pub mod metrics;
+pub mod picture;
+pub mod report;
 pub mod suspects;
+
+pub use metrics::{compare, Comparison, Metrics, Thresholds};
+pub use picture::{Picture, ReadError};

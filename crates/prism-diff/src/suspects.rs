@@ -9,9 +9,10 @@
 //! applied or removed. Where the differing pixels lie is told by the
 //! object-id AOV, by the directive (file:line) of each object.
 
+use crate::attribute::storage_mistakes;
 use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
 use prism_core::reader::LoadOptions;
-use prism_core::render::{Aov, Control, Film, Term, TermChange};
+use prism_core::render::{Aov, Control, Term, TermChange};
 use prism_core::scene::{Color, Scene};
 use prism_core::Error;
 
@@ -26,6 +27,7 @@ pub struct Suspect {
 
 /// The reference render, what can be changed about it, and the objects
 /// behind its pixels.
+#[derive(Clone, Debug)]
 pub struct Suspects {
     /// Image width.
     pub width: u32,
@@ -168,10 +170,10 @@ impl Suspects {
             }
         }
         let reference = reference_rgb8;
-        for (change, rgb8) in pixel_changes(&image, &reference) {
+        for m in storage_mistakes(&reference, width as usize, height as usize) {
             suspects.push(Suspect {
-                change: change.into(),
-                rgb8,
+                change: format!("{} ({})", m.change, m.advice),
+                rgb8: m.rgb8,
             });
         }
         Ok(Suspects {
@@ -267,45 +269,6 @@ fn load(input: &SceneInput, settings: &RenderSettings) -> Result<Scene, Error> {
         diagnostics: vec![e],
         sources: loaded.sources,
     })
-}
-
-/// The changes made to the finished image: mirrored, channels swapped, a
-/// gamma curve applied to the linear values or taken off them.
-fn pixel_changes(image: &Film, rgb8: &[u8]) -> Vec<(&'static str, Vec<u8>)> {
-    let (w, h) = (image.width as usize, image.height as usize);
-    let pixel = |x: usize, y: usize| &rgb8[3 * (y * w + x)..3 * (y * w + x) + 3];
-    let remap = |f: &dyn Fn(usize, usize) -> (usize, usize)| -> Vec<u8> {
-        let mut out = Vec::with_capacity(rgb8.len());
-        for y in 0..h {
-            for x in 0..w {
-                let (sx, sy) = f(x, y);
-                out.extend_from_slice(pixel(sx, sy));
-            }
-        }
-        out
-    };
-    let curve = |g: f32| {
-        let mut f = image.clone();
-        for p in &mut f.pixels {
-            *p = p.clamp(Color::ZERO, Color::ONE).powf(g);
-        }
-        f.to_rgb8()
-    };
-    vec![
-        (
-            "upside down (rows in the wrong order)",
-            remap(&|x, y| (x, h - 1 - y)),
-        ),
-        ("mirrored left to right", remap(&|x, y| (w - 1 - x, y))),
-        (
-            "with red and blue swapped",
-            rgb8.chunks_exact(3)
-                .flat_map(|p| [p[2], p[1], p[0]])
-                .collect(),
-        ),
-        ("with a gamma of 2.2 applied (c^(1/2.2))", curve(1.0 / 2.2)),
-        ("with a gamma of 2.2 taken off (c^2.2)", curve(2.2)),
-    ]
 }
 
 #[cfg(test)]

@@ -98,12 +98,18 @@ fn each_broken_render_is_named() {
     for row in reference.chunks_exact(3 * w).rev() {
         flipped.extend_from_slice(row);
     }
-    named(&suspects, &flipped, "upside down");
+    named(&suspects, &flipped, "flipped upside down");
 
-    let gamma: Vec<u8> = (reference.iter())
-        .map(|&c| (255.0 * (c as f64 / 255.0).powf(1.0 / 2.2) + 0.5).floor() as u8)
-        .collect();
-    named(&suspects, &gamma, "gamma of 2.2 applied");
+    // Gamma applied to the float film, before quantising (as a tracer
+    // that applies it does), not to the reference's bytes.
+    let mut film = Prepared::new(&input(), &settings())
+        .and_then(|p| p.render(&Control::default()))
+        .expect("render")
+        .image;
+    for p in &mut film.pixels {
+        *p = p.clamp(Color::ZERO, Color::ONE).powf(1.0 / 2.2);
+    }
+    named(&suspects, &film.to_rgb8(), "with gamma 2.2 applied");
 }
 
 #[test]

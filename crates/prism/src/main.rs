@@ -1,11 +1,14 @@
 //! `prism`: a thin command line over prism-core.
 //!
 //! Exit status: 0 success, 2 bad input (the scene, an option), 1 internal
-//! failure (an I/O error writing output, or a bug).
+//! failure (an I/O error writing output, or a bug); `prism diff` exits 3
+//! when the images differ.
 
 mod check;
 mod cli;
+mod diff;
 mod explain;
+mod grade;
 mod info;
 mod render;
 mod stdout;
@@ -21,6 +24,8 @@ pub enum Failure {
     BadInput,
     /// Something else went wrong (message to print).
     Internal(String),
+    /// `prism diff`: the images differ (the report was printed).
+    Differ,
 }
 
 fn main() -> ExitCode {
@@ -32,6 +37,7 @@ fn main() -> ExitCode {
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(Failure::BadInput)) => ExitCode::from(2),
+        Ok(Err(Failure::Differ)) => ExitCode::from(3),
         Ok(Err(Failure::Internal(msg))) => {
             eprintln!("prism: error: {msg}");
             ExitCode::from(1)
@@ -46,5 +52,7 @@ fn run(args: cli::Args) -> Result<(), Failure> {
         cli::Command::Info(a) => info::run(&a),
         cli::Command::Render(a) => render::run(&a),
         cli::Command::Explain(a) => explain::run(&a),
+        cli::Command::Diff(a) => diff::run(&a),
+        cli::Command::Grade(a) => grade::run(&a),
     }
 }
