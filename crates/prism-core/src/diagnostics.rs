@@ -197,38 +197,7 @@ impl SourceMap {
                     d.severity.label(),
                     d.message
                 );
-                let bytes = &file.bytes;
-                let start = (span.start as usize).min(bytes.len());
-                let line_start = bytes[..start]
-                    .iter()
-                    .rposition(|&b| b == b'\n')
-                    .map_or(0, |p| p + 1);
-                let line_end = bytes[start..]
-                    .iter()
-                    .position(|&b| b == b'\n')
-                    .map_or(bytes.len(), |p| start + p);
-                let raw = String::from_utf8_lossy(&bytes[line_start..line_end]);
-                let text: String = raw
-                    .trim_end_matches('\r')
-                    .chars()
-                    .map(|c| if c == '\t' { ' ' } else { c })
-                    .take(200)
-                    .collect();
-                let end = (span.end as usize).clamp(start, line_end);
-                let width = String::from_utf8_lossy(&bytes[start..end])
-                    .chars()
-                    .count()
-                    .max(1);
-                let gutter = line.to_string().len();
-                let _ = writeln!(out, " {line} | {text}");
-                let _ = writeln!(
-                    out,
-                    " {:gutter$} | {:pad$}{}",
-                    "",
-                    "",
-                    "^".repeat(width.min(200)),
-                    pad = col - 1
-                );
+                let _ = write!(out, "{}", excerpt(&file.bytes, span, line, col));
             }
             _ => {
                 let path = d
@@ -244,6 +213,62 @@ impl SourceMap {
         }
         out
     }
+}
+
+/// Characters of a source line shown in an excerpt; a longer line is cut
+/// to a window around the column, marked with `…` where it was cut.
+const EXCERPT_CHARS: usize = 120;
+/// How much of the line before the column a cut excerpt keeps.
+const EXCERPT_BEFORE: usize = 40;
+
+/// The source line of `span` (at `line`, `col`) and a caret line under
+/// it: ` 12 | text` and `    |   ^^^`.
+fn excerpt(bytes: &[u8], span: Span, line: usize, col: usize) -> String {
+    let start = (span.start as usize).min(bytes.len());
+    let line_start = bytes[..start]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |p| p + 1);
+    let line_end = bytes[start..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |p| start + p);
+    let text: Vec<char> = String::from_utf8_lossy(&bytes[line_start..line_end])
+        .trim_end_matches('\r')
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    let end = (span.end as usize).clamp(start, line_end);
+    let width = String::from_utf8_lossy(&bytes[start..end])
+        .chars()
+        .count()
+        .max(1);
+    // `col` counts from 1; at the end of the line it is one past the text.
+    let at = (col - 1).min(text.len());
+    let (from, to) = if text.len() <= EXCERPT_CHARS {
+        (0, text.len())
+    } else {
+        let from = at.saturating_sub(EXCERPT_BEFORE);
+        let to = (from + EXCERPT_CHARS).min(text.len());
+        (to.saturating_sub(EXCERPT_CHARS).min(from), to)
+    };
+    let mut shown: String = text[from..to].iter().collect();
+    let mut pad = at - from;
+    if from > 0 {
+        shown.insert(0, '…');
+        pad += 1;
+    }
+    if to < text.len() {
+        shown.push('…');
+    }
+    let carets = width.min(to.saturating_sub(at)).max(1);
+    let gutter = line.to_string().len();
+    format!(
+        " {line} | {shown}\n {} | {}{}\n",
+        " ".repeat(gutter),
+        " ".repeat(pad),
+        "^".repeat(carets)
+    )
 }
 
 /// Collects the warnings of a load. Errors end a load and travel as `Err`.
@@ -280,6 +305,52 @@ mod tests {
         assert_eq!(
             text,
             "s.ray:2:17: error: expected a number, found `x`\n 2 | #shape_sphere 0 x 0 0 1\n   |                 ^\n"
+        );
+    }
+
+    #[test]
+    fn long_lines_are_windowed_around_the_column() {
+        // An NFF-like file with its newlines turned into spaces: the error
+        // is far past column 65,536 (a width `format!` cannot pad to).
+        let mut text = "v 1 2 3 ".repeat(10_000);
+        let at = text.len();
+        text.push_str("oops 4 5");
+        let m = map(&text);
+        let d = Diagnostic::error(Span::new(0, at, at + 4), "unknown directive `oops`");
+        let out = m.render(&d);
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(
+            lines[0],
+            format!("s.ray:1:{}: error: unknown directive `oops`", at + 1)
+        );
+        let source = lines[1].strip_prefix(" 1 | ").unwrap();
+        let caret = lines[2].strip_prefix("   | ").unwrap();
+        assert!(source.starts_with('…'), "{source}");
+        assert!(source.chars().count() <= EXCERPT_CHARS + 2);
+        let under: String = source.chars().skip(caret.len() - 4).take(4).collect();
+        assert_eq!(under, "oops", "{out}");
+        assert!(caret.ends_with("^^^^"));
+    }
+
+    #[test]
+    fn invalid_bytes_count_as_one_column_and_never_shift_lines() {
+        let m = SourceMap {
+            files: vec![SourceFile {
+                path: PathBuf::from("s.nff"),
+                bytes: Arc::from(&b"v\xff\xfe\n\xc0 x\nb 1 2 3\nbad\n"[..]),
+            }],
+        };
+        let d = Diagnostic::error(Span::new(0, 16, 19), "unknown `bad`");
+        assert!(
+            m.render(&d).starts_with("s.nff:4:1: error"),
+            "{}",
+            m.render(&d)
+        );
+        let d = Diagnostic::error(Span::new(0, 6, 7), "x");
+        assert!(
+            m.render(&d).starts_with("s.nff:2:3: error"),
+            "{}",
+            m.render(&d)
         );
     }
 

@@ -148,6 +148,8 @@ pub struct RenderSettings {
     pub aov: Option<Aov>,
     /// Warnings become errors.
     pub strict: bool,
+    /// The largest input file read ([`LoadOptions::max_file_bytes`]).
+    pub max_input_bytes: u64,
     /// Which threads render.
     pub execution: Execution,
     /// Largest number of bytes the images may take.
@@ -173,6 +175,7 @@ impl Default for RenderSettings {
             lights: None,
             aov: o.aov,
             strict: false,
+            max_input_bytes: crate::reader::MAX_FILE_BYTES,
             execution: o.execution,
             memory_limit: o.memory_limit,
             region: None,
@@ -235,6 +238,7 @@ impl Prepared {
         let started = Instant::now();
         let loaded = input.load(&LoadOptions {
             strict: settings.strict,
+            max_file_bytes: settings.max_input_bytes,
         });
         let (mut diagnostics, sources) = (loaded.diagnostics, loaded.sources);
         let scene = match loaded.result {
@@ -271,6 +275,18 @@ impl Prepared {
         apply_view(&mut scene, settings);
         let options = render_options(&scene, settings);
         options.validate().map_err(Error::from_render)?;
+        if !settings.time.is_finite() {
+            return Err(Error::Render {
+                message: format!("the time {} is not a finite number", settings.time),
+                notes: vec!["--time takes seconds, e.g. --time 1.5".into()],
+            });
+        }
+        // The scene's own camera is checked before the world is built; the
+        // automatic one is sound by construction.
+        if let Some(camera) = &scene.camera {
+            render::CameraRays::new(camera, options.width, options.height)
+                .map_err(Error::from_render)?;
+        }
         let started = Instant::now();
         let world = World::build(&scene, settings.time).map_err(Error::from_render)?;
         if let Some(d) = extentless_shapes(&world, settings.strict) {
@@ -353,8 +369,8 @@ pub fn render_scene(
 /// having no camera, the automatic camera from the renderer); then the
 /// caller's camera and lights replace the scene's.
 fn apply_view(scene: &mut Scene, settings: &RenderSettings) {
-    if scene.format.is_mesh() && scene.lights.is_empty() {
-        scene.lights.push(mesh_view::auto_light());
+    if let Some(light) = automatic_light(scene) {
+        scene.lights.push(light);
     }
     match settings.camera {
         CameraChoice::Scene => {}
@@ -364,6 +380,12 @@ fn apply_view(scene: &mut Scene, settings: &RenderSettings) {
     if let Some(lights) = &settings.lights {
         scene.lights = lights.clone();
     }
+}
+
+/// The light SPEC 6 gives `scene` when it is rendered without `--light`: a
+/// mesh file with no light of its own gets the automatic light.
+pub fn automatic_light(scene: &Scene) -> Option<Light> {
+    (scene.format.is_mesh() && scene.lights.is_empty()).then(mesh_view::auto_light)
 }
 
 /// The renderer's options: the settings with the image size settled.

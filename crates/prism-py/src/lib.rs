@@ -618,7 +618,12 @@ fn load(
     strict: bool,
 ) -> PyResult<Scene> {
     let input = scene_input(path, text, name, files);
-    let loaded = py.allow_threads(|| input.load(&LoadOptions { strict }));
+    let loaded = py.allow_threads(|| {
+        input.load(&LoadOptions {
+            strict,
+            ..LoadOptions::default()
+        })
+    });
     match loaded.result {
         Ok(scene) => Ok(Scene {
             scene,

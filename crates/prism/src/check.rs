@@ -1,48 +1,83 @@
-//! `prism check FILE…`
+//! `prism check FILE…`: every check `prism render` makes before it renders
+//! (the load, the options, the camera, the world build), one summary line
+//! per file whatever happened to the others.
 
 use crate::cli::CheckArgs;
+use crate::stdio::{err, outln};
 use crate::Failure;
+use prism_core::pipeline::{Prepared, RenderSettings};
 use prism_core::reader::{load, LoadOptions, Loaded};
 use prism_core::scene::Summary;
-use prism_core::Severity;
+use prism_core::{Error, Severity};
 
 pub fn run(args: &CheckArgs) -> Result<(), Failure> {
     let options = LoadOptions {
         strict: args.strict,
+        max_file_bytes: args.max_input_size,
+    };
+    let settings = RenderSettings {
+        strict: args.strict,
+        ..RenderSettings::default()
     };
     let mut failed = 0;
     for path in &args.files {
         let loaded = load(path, &options);
         print_diagnostics(&loaded);
-        let warnings = loaded
+        let mut warnings = loaded
             .diagnostics
             .iter()
             .filter(|d| d.severity == Severity::Warning)
             .count();
-        match &loaded.result {
+        let mut errors = loaded.all_diagnostics().len() - warnings;
+        let Loaded {
+            result, sources, ..
+        } = loaded;
+        let verdict = match result {
             Ok(scene) => {
-                let s = Summary::of(scene);
-                println!(
-                    "{}: ok: {}, {} lights, {} materials, {} shapes ({} triangles){}",
-                    path.display(),
+                let s = Summary::of(&scene);
+                let line = format!(
+                    "ok: {}, {} lights, {} materials, {} shapes ({} triangles)",
                     scene.format.name(),
                     scene.lights.len(),
                     s.materials,
                     s.shape_count(),
                     s.triangles,
-                    plural_warnings(warnings)
                 );
+                match Prepared::from_scene(scene, &settings) {
+                    Ok(prepared) => {
+                        for d in prepared.diagnostics() {
+                            err!("{}", sources.render(d));
+                            warnings += 1;
+                        }
+                        Some(line)
+                    }
+                    Err(Error::Scene { diagnostics, .. }) => {
+                        for d in &diagnostics {
+                            err!("{}", sources.render(d));
+                        }
+                        errors += diagnostics.len();
+                        None
+                    }
+                    Err(e) => {
+                        err!("{}: {e}\n", path.display());
+                        errors += 1;
+                        None
+                    }
+                }
             }
-            Err(_) => {
+            Err(_) => None,
+        };
+        match verdict {
+            Some(line) => outln!("{}: {line}{}", path.display(), plural_warnings(warnings))?,
+            None => {
                 failed += 1;
-                let errors = loaded.all_diagnostics().len() - warnings;
-                println!(
+                outln!(
                     "{}: refused: {} error{}{}",
                     path.display(),
                     errors,
                     if errors == 1 { "" } else { "s" },
                     plural_warnings(warnings)
-                );
+                )?;
             }
         }
     }
@@ -64,6 +99,6 @@ fn plural_warnings(n: usize) -> String {
 /// Prints every diagnostic of a load to standard error.
 pub fn print_diagnostics(loaded: &Loaded) {
     for d in loaded.all_diagnostics() {
-        eprint!("{}", loaded.sources.render(d));
+        err!("{}", loaded.sources.render(d));
     }
 }

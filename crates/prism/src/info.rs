@@ -2,9 +2,10 @@
 
 use crate::check::print_diagnostics;
 use crate::cli::InfoArgs;
+use crate::stdio::{err, out, outln};
 use crate::Failure;
 use prism_core::geometry::World;
-use prism_core::pipeline::extentless_shapes;
+use prism_core::pipeline::{automatic_light, extentless_shapes};
 use prism_core::reader::{load, LoadOptions};
 use prism_core::scene::{FileRole, Scene, Summary};
 
@@ -13,59 +14,46 @@ pub fn run(args: &InfoArgs) -> Result<(), Failure> {
         &args.file,
         &LoadOptions {
             strict: args.strict,
+            max_file_bytes: args.max_input_size,
         },
     );
     print_diagnostics(&loaded);
     let scene = loaded.result.as_ref().map_err(|_| Failure::BadInput)?;
-    print!("{}", describe(scene));
+    out!("{}", describe(scene))?;
     match World::build(scene, 0.0) {
         Ok(world) => {
             if let Some(d) = extentless_shapes(&world, args.strict) {
-                eprint!("{}", loaded.sources.render(&d));
+                err!("{}", loaded.sources.render(&d));
                 if args.strict {
                     return Err(Failure::BadInput);
                 }
             }
             let b = world.bounds();
-            println!(
+            outln!(
                 "bounds:     ({}) .. ({})",
                 v3(b.min.as_dvec3()),
                 v3(b.max.as_dvec3())
-            );
+            )?;
             let triangles = world.triangle_count();
-            println!(
+            outln!(
                 "world:      {} triangles, {} other shapes, {} BVH nodes, {}{}",
                 triangles,
                 world.shape_count(),
                 world.bvh_node_count(),
                 bytes(world.memory_bytes()),
-                if triangles > 0 {
-                    format!(
-                        " ({:.1} bytes per triangle)",
-                        world.memory_bytes() as f64 / triangles as f64
-                    )
-                } else {
-                    String::new()
-                }
-            );
+                per_triangle(world.memory_bytes(), &world)
+            )?;
             // `prism render` frees the loaded geometry once the world is built.
             let rendering = world.memory_bytes() + scene.memory_bytes() - scene.geometry_bytes();
-            println!(
+            outln!(
                 "rendering:  {} held while rendering (world + materials, lights, textures){}",
                 bytes(rendering),
-                if triangles > 0 {
-                    format!(
-                        " ({:.1} bytes per triangle)",
-                        rendering as f64 / triangles as f64
-                    )
-                } else {
-                    String::new()
-                }
-            );
+                per_triangle(rendering, &world)
+            )?;
             Ok(())
         }
         Err(e) => {
-            eprint!("{}", loaded.sources.render(&e));
+            err!("{}", loaded.sources.render(&e));
             Err(Failure::BadInput)
         }
     }
@@ -101,12 +89,19 @@ fn describe(scene: &Scene) -> String {
     let c = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
     let _ = writeln!(out, "background: {}", c(scene.background));
     let _ = writeln!(out, "ambient:    {}", c(scene.ambient));
-    let _ = writeln!(
-        out,
-        "lights:     {}{}",
-        scene.lights.len(),
-        by_kind(&s.lights)
-    );
+    if automatic_light(scene).is_some() {
+        let _ = writeln!(
+            out,
+            "lights:     1 (the automatic directional light of a mesh file, SPEC 6)"
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "lights:     {}{}",
+            scene.lights.len(),
+            by_kind(&s.lights)
+        );
+    }
     let _ = writeln!(out, "materials:  {}", s.materials);
     let _ = writeln!(out, "textures:   {}", s.textures);
     let _ = writeln!(out, "shapes:     {}{}", s.shape_count(), by_kind(&s.shapes));
@@ -149,6 +144,21 @@ fn describe(scene: &Scene) -> String {
     }
     let _ = writeln!(out, "memory:     {}", bytes(scene.memory_bytes()));
     out
+}
+
+/// " (N bytes per triangle)" when triangles are what the memory is
+/// for; nothing for a scene of analytic shapes, where the figure would be
+/// the other shapes' memory divided among a few triangles.
+fn per_triangle(memory: usize, world: &World) -> String {
+    let triangles = world.triangle_count();
+    if triangles > 0 && world.shape_count() == 0 {
+        format!(
+            " ({:.1} bytes per triangle)",
+            memory as f64 / triangles as f64
+        )
+    } else {
+        String::new()
+    }
 }
 
 fn by_kind(m: &std::collections::BTreeMap<&'static str, usize>) -> String {

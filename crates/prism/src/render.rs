@@ -1,12 +1,13 @@
 //! `prism render [SCENE] [-o OUT] [options]`
 
 use crate::cli::RenderArgs;
+use crate::stdio::{err, errln};
 use crate::view_args::{parse_camera, parse_light};
-use crate::write::{write_aov, write_image};
-use crate::Failure;
+use crate::write::Output;
+use crate::{signals, Failure};
 use indicatif::{ProgressBar, ProgressStyle};
 use prism_core::pipeline::{CameraChoice, Prepared, RenderSettings, SceneInput};
-use prism_core::render::{Aov, Control, Execution};
+use prism_core::render::{Aov, CancelToken, Control, Execution};
 use prism_core::{Diagnostic, Error, SourceMap};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -15,6 +16,17 @@ use std::time::Instant;
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let settings = settings(args)?;
+    let cancel = CancelToken::new();
+    signals::install(cancel.clone())
+        .map_err(|e| Failure::Internal(format!("cannot watch for Ctrl-C: {e}")))?;
+    // The outputs are checked (and their temporary files created) before
+    // the scene is read, so a bad `-o` costs no render.
+    let output_path = output_path(args);
+    let output = Output::open(&output_path).map_err(bad_option)?;
+    let aov_output = match settings.aov {
+        Some(aov) => Some(Output::open(&aov_path(&output_path, aov.name())).map_err(bad_option)?),
+        None => None,
+    };
     let input = match &args.scene {
         Some(path) => SceneInput::path(path),
         None => SceneInput::Builtin,
@@ -22,7 +34,6 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let prepared = Prepared::new(&input, &settings).map_err(report)?;
     print_all(prepared.diagnostics(), prepared.sources());
     let options = prepared.options();
-    let output_path = output_path(args);
 
     let bar = progress_bar(args, options.width as u64 * options.height as u64);
     let progress = |done: u64, _total: u64| {
@@ -32,25 +43,28 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     };
     let control = Control {
         progress: &progress,
-        cancel: None,
+        cancel: Some(&cancel),
     };
     let rendered = prepared.render(&control).map_err(report)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
 
-    write_image(&output_path, &rendered.image)
-        .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", output_path.display())))?;
-    if let Some((aov, film)) = &rendered.aov {
-        let path = aov_path(&output_path, aov.name());
-        write_aov(&path, film, *aov)
-            .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
+    let cannot = |path: &Path, e: std::io::Error| {
+        Failure::Internal(format!("cannot write {}: {e}", path.display()))
+    };
+    if let (Some((aov, film)), Some(out)) = (&rendered.aov, aov_output) {
+        let path = out.path().to_path_buf();
+        out.write_aov(film, *aov).map_err(|e| cannot(&path, e))?;
     }
+    output
+        .write_image(&rendered.image)
+        .map_err(|e| cannot(&output_path, e))?;
     if !args.quiet {
         let s = rendered.stats;
         let t = rendered.timings;
         let secs = t.render.as_secs_f64();
-        eprintln!(
+        errln!(
             "{}: {}×{} in {:.3} s (load {:.3} s, build {:.3} s, render {:.3} s); rays: {} camera, {} shadow, {} reflected, {} transmitted; {:.2} Mrays/s",
             output_path.display(),
             options.width,
@@ -106,6 +120,7 @@ fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
         lights,
         aov,
         strict: args.strict,
+        max_input_bytes: args.max_input_size,
         execution: Execution::Pool {
             threads: args.threads,
         },
@@ -116,7 +131,7 @@ fn settings(args: &RenderArgs) -> Result<RenderSettings, Failure> {
 /// Prints the load's warnings, in file order.
 fn print_all(diagnostics: &[Diagnostic], sources: &SourceMap) {
     for d in diagnostics {
-        eprint!("{}", sources.render(d));
+        err!("{}", sources.render(d));
     }
 }
 
@@ -132,7 +147,7 @@ fn report(e: Error) -> Failure {
             Failure::BadInput
         }
         Error::Render { .. } => {
-            eprintln!("prism: {e}");
+            errln!("prism: {e}");
             Failure::BadInput
         }
         Error::Cancelled | Error::Io(_) => Failure::Internal(e.to_string()),
@@ -179,6 +194,6 @@ fn progress_bar(args: &RenderArgs, pixels: u64) -> Option<ProgressBar> {
 }
 
 fn bad_option(message: String) -> Failure {
-    eprintln!("prism: error: {message}");
+    errln!("prism: error: {message}");
     Failure::BadInput
 }

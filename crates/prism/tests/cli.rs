@@ -163,7 +163,7 @@ fn sbt_files_are_refused_by_name() {
 }
 
 #[test]
-fn unwritable_output_exits_1_and_leaves_nothing() {
+fn a_missing_output_folder_exits_2_and_leaves_nothing() {
     let dir = temp_dir("unwritable");
     let o = prism(
         &[
@@ -178,7 +178,8 @@ fn unwritable_output_exits_1_and_leaves_nothing() {
         ],
         dir.path(),
     );
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
     assert!(!dir.path().join("missing").exists());
 }
 
@@ -228,4 +229,70 @@ fn shapes_without_extent_are_reported() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(!dir.path().join("s.png").exists());
+}
+
+#[test]
+fn negative_sizes_get_a_range_error_not_a_hint_to_use_dashes() {
+    let dir = temp_dir("negative");
+    for flag in ["--width", "--height"] {
+        let o = prism(&["render", flag, "-5", "-o", "x.png"], dir.path());
+        assert_eq!(o.status.code(), Some(2));
+        let e = stderr(&o);
+        assert!(e.contains("-5 is not in 1.."), "{e}");
+        assert!(!e.contains("'-- -5'"), "{e}");
+    }
+}
+
+#[test]
+fn help_says_where_the_output_goes_and_what_the_camera_takes() {
+    let o = prism(&["render", "--help"], Path::new("."));
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        help.contains("SCENE-STEM.png in the working directory"),
+        "{help}"
+    );
+    assert!(help.contains("the point it looks at"), "{help}");
+    assert!(help.contains("--max-input-size"), "{help}");
+}
+
+#[test]
+fn info_counts_the_automatic_light_and_no_bytes_per_triangle_for_analytic_shapes() {
+    let dir = temp_dir("info");
+    std::fs::write(
+        dir.path().join("m.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = prism(&["info", "m.obj"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("lights:     1 (the automatic"), "{out}");
+    assert!(out.contains("bytes per triangle"), "{out}");
+    let text = SPHERE.replace(
+        "#shape_sphere 0 0 0 0 1",
+        "#shape_sphere 0 0 0 0 1\n#shape_triangle 0 0 0 0 1 0 0 0 1 0",
+    );
+    std::fs::write(dir.path().join("s.ray"), text).unwrap();
+    let o = prism(&["info", "s.ray"], dir.path());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("lights:     1 (1 directional)"), "{out}");
+    assert!(!out.contains("bytes per triangle"), "{out}");
+}
+
+#[test]
+fn a_missing_include_names_each_folder_once() {
+    let dir = temp_dir("include");
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    std::fs::write(
+        dir.path().join("sub/top.ray"),
+        "// top\n#camera 0 0 5 0 0 -1 0 1 0 0.5\n#ray_file nowhere.ray\n#ray_file_instance 0\n",
+    )
+    .unwrap();
+    let o = prism(&["check", "sub/top.ray"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("= note: looked in sub and the working directory\n"),
+        "{e}"
+    );
 }

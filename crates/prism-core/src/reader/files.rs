@@ -26,6 +26,14 @@ pub trait FileSource: Send + Sync {
     /// The bytes of the file at `path`.
     fn read(&self, path: &Path) -> io::Result<Arc<[u8]>>;
 
+    /// The bytes of the file at `path`, or `None` if it holds more than
+    /// `limit`; a source whose files can grow while read (a pipe) reads no
+    /// more than `limit + 1` bytes.
+    fn read_at_most(&self, path: &Path, limit: u64) -> io::Result<Option<Arc<[u8]>>> {
+        let bytes = self.read(path)?;
+        Ok((bytes.len() as u64 <= limit).then_some(bytes))
+    }
+
     /// One name per file, whatever way it was reached (`a/../b.ray` and
     /// `b.ray`): include cycles and shared textures are found by it. A
     /// path this returns resolves to the same file from any folder.
@@ -42,12 +50,22 @@ impl FileSource for DiskFiles {
         path.is_file()
     }
 
+    /// Regular files and pipes (`<(command)`, a FIFO) have a size; a
+    /// device (`/dev/zero`, which never ends) or a socket is refused.
     fn size(&self, path: &Path) -> io::Result<u64> {
+        use std::os::unix::fs::FileTypeExt;
         let meta = std::fs::metadata(path)?;
-        if meta.is_dir() {
+        let kind = meta.file_type();
+        if kind.is_dir() {
             return Err(io::Error::new(
                 io::ErrorKind::IsADirectory,
                 "is a directory, not a file",
+            ));
+        }
+        if !(kind.is_file() || kind.is_fifo()) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "is a device or a socket, not a file",
             ));
         }
         Ok(meta.len())
@@ -55,6 +73,15 @@ impl FileSource for DiskFiles {
 
     fn read(&self, path: &Path) -> io::Result<Arc<[u8]>> {
         std::fs::read(path).map(Arc::from)
+    }
+
+    fn read_at_most(&self, path: &Path, limit: u64) -> io::Result<Option<Arc<[u8]>>> {
+        use std::io::Read;
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)?
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut bytes)?;
+        Ok((bytes.len() as u64 <= limit).then(|| Arc::from(bytes)))
     }
 
     fn canonical(&self, path: &Path) -> PathBuf {

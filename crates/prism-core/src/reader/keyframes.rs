@@ -165,7 +165,11 @@ mod tests {
 
     fn key(text: &str) -> (Result<Animation, Diagnostic>, LoadContext) {
         let path = Path::new("t.key");
-        let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
+        let mut ctx = LoadContext::new(
+            path,
+            Arc::new(crate::reader::DiskFiles),
+            crate::reader::MAX_FILE_BYTES,
+        );
         let file = ctx
             .sources
             .add(path.to_path_buf(), Arc::from(text.as_bytes()));
@@ -202,7 +206,11 @@ mod tests {
     fn course_key_file_loads() {
         let path = &crate::test_util::shared_path("scenes/public/szhang37__Homework4/test.key");
         let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
+        let mut ctx = LoadContext::new(
+            path,
+            Arc::new(crate::reader::DiskFiles),
+            crate::reader::MAX_FILE_BYTES,
+        );
         let file = ctx.sources.add(path.to_path_buf(), Arc::from(bytes));
         let a = read(&mut ctx, file).unwrap();
         assert_eq!((a.parameters.len(), a.frames, a.duration), (18, 20, 10.0));

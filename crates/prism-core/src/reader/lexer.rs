@@ -155,8 +155,9 @@ impl<'a> Lexer<'a> {
     /// refused as scene values).
     pub fn number(&mut self, what: &str) -> Result<f64, Diagnostic> {
         let t = self.expect(what)?;
-        parse_number(t.text).ok_or_else(|| {
-            Diagnostic::error(t.span, format!("expected {what}, found `{}`", t.text))
+        parse_number(t.text).ok_or_else(|| match number_problem(t.text) {
+            Some(problem) => Diagnostic::error(t.span, format!("{what}: {problem}")),
+            None => Diagnostic::error(t.span, format!("expected {what}, found `{}`", t.text)),
         })
     }
 
@@ -175,14 +176,38 @@ impl<'a> Lexer<'a> {
     }
 }
 
-/// A finite decimal number as C's `strtod` reads it; `None` for anything else.
+/// The largest magnitude a number in a scene may have: the world's
+/// geometry is stored in 32-bit floats, where anything larger is infinite.
+pub const MAX_MAGNITUDE: f64 = f32::MAX as f64;
+
+/// A finite decimal number as C's `strtod` reads it, at most
+/// [`MAX_MAGNITUDE`] in size; `None` for anything else.
 pub fn parse_number(text: &str) -> Option<f64> {
     let first = *text.as_bytes().first()?;
     if !(first.is_ascii_digit() || first == b'-' || first == b'+' || first == b'.') {
         return None;
     }
     let v: f64 = text.parse().ok()?;
-    v.is_finite().then_some(v)
+    (v.is_finite() && v.abs() <= MAX_MAGNITUDE).then_some(v)
+}
+
+/// Why `text`, which reads as a number, is not accepted as one (`nan`,
+/// `inf`, `1e400`, `1e39`); `None` when it is fine or not a number at all.
+pub fn number_problem(text: &str) -> Option<String> {
+    let v: f64 = text.parse().ok()?;
+    if v.is_nan() || text.trim_start_matches(['+', '-']).starts_with(['i', 'I']) {
+        Some(format!("`{text}` is not a finite number"))
+    } else if v.is_infinite() {
+        Some(format!(
+            "`{text}` overflows: it is beyond the range of numbers"
+        ))
+    } else if v.abs() > MAX_MAGNITUDE {
+        Some(format!(
+            "`{text}` is out of range: the largest magnitude is {MAX_MAGNITUDE:e} (geometry is stored in 32-bit floats)"
+        ))
+    } else {
+        None
+    }
 }
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
@@ -222,6 +247,28 @@ mod tests {
             ..Comments::default()
         };
         assert_eq!(tokens("# comment\nv\n#x y", nff), ["v", "#x", "y"]);
+    }
+
+    #[test]
+    fn non_finite_and_out_of_range_numbers_are_named() {
+        let problem = |t: &str| number_problem(t).unwrap_or_default();
+        assert!(problem("nan").contains("not a finite number"));
+        assert!(problem("-inf").contains("not a finite number"));
+        assert!(problem("1e400").contains("overflows"));
+        assert!(problem("1e308").contains("out of range"));
+        assert!(problem("-1e39").contains("out of range"));
+        assert_eq!(number_problem("3e38"), None);
+        assert_eq!(number_problem("x"), None);
+        assert_eq!(parse_number("1e39"), None);
+        let mut l = Lexer::new("s 0 0 0 1e308", 0, Comments::default());
+        l.next();
+        let e = l.numbers::<4>("the sphere").unwrap_err();
+        assert_eq!(e.span.unwrap().start, 8);
+        assert!(
+            e.message.contains("`1e308` is out of range"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]

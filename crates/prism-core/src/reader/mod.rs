@@ -5,6 +5,7 @@
 //! One module per format; each exposes `read(ctx, file, role) -> Part`.
 
 mod detect;
+mod expansion;
 mod files;
 mod keyframes;
 pub(crate) mod lexer;
@@ -31,14 +32,28 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Refuse input files larger than this before reading them (SPEC 6 limits).
-pub(crate) const MAX_FILE_BYTES: u64 = 4 << 30;
+/// Input files larger than this are refused before they are read, unless
+/// [`LoadOptions::max_file_bytes`] says otherwise (SPEC 6 limits).
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
 
-/// How a load treats what it finds; `Default` keeps warnings as warnings.
-#[derive(Clone, Debug, Default)]
+/// How a load treats what it finds; `Default` keeps warnings as warnings
+/// and refuses files over [`MAX_FILE_BYTES`].
+#[derive(Clone, Debug)]
 pub struct LoadOptions {
     /// Warnings become errors.
     pub strict: bool,
+    /// The largest input file read, in bytes (scene, include, texture, MTL
+    /// and key files alike; a pipe is read up to this much).
+    pub max_file_bytes: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            strict: false,
+            max_file_bytes: MAX_FILE_BYTES,
+        }
+    }
 }
 
 /// What a reader hands back for one file. Materials, textures, meshes and
@@ -99,6 +114,35 @@ pub fn load_source(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> Loaded
     load_from(path, Some(Arc::from(bytes)), Arc::new(DiskFiles), options)
 }
 
+/// Reads `bytes` as a `format` file named `name` without detecting its
+/// format, every file it names read from `files`: how fuzzers and tests
+/// aim at one reader.
+pub fn load_as(
+    format: Format,
+    name: &Path,
+    bytes: Arc<[u8]>,
+    files: Arc<dyn FileSource>,
+    options: &LoadOptions,
+) -> Loaded {
+    let mut ctx = LoadContext::new(name, files, options.max_file_bytes);
+    let result = ctx.load_top_format(name, bytes, Some(format));
+    ctx.finish(result, options)
+}
+
+/// The format prism reads `bytes` (the file `path`) as, if any.
+pub fn detect_format(bytes: &[u8], path: &Path) -> Option<Format> {
+    match detect_with_hint(bytes, path, None) {
+        Detected::Format(f) => Some(f),
+        Detected::Refused(_) | Detected::Unknown => None,
+    }
+}
+
+/// Decodes a texture image as scene textures are decoded (BMP, PNG, JPEG,
+/// PPM, TGA; the format from the content, else from `path`'s extension).
+pub fn decode_texture(bytes: &[u8], path: &Path) -> Result<crate::scene::TextureImage, String> {
+    texture_file::decode(bytes, path)
+}
+
 /// Loads the scene file `path` from `files`, or, when `text` is given, that
 /// text as if it were the file `path` (which then need not exist); every
 /// file it refers to is read from `files`, resolved against `path`'s
@@ -109,7 +153,7 @@ pub(crate) fn load_from(
     files: Arc<dyn FileSource>,
     options: &LoadOptions,
 ) -> Loaded {
-    let mut ctx = LoadContext::new(path, files);
+    let mut ctx = LoadContext::new(path, files, options.max_file_bytes);
     let result = match text {
         Some(bytes) => ctx.load_top_bytes(path, bytes),
         None => ctx.load_top(path),
@@ -128,12 +172,15 @@ pub(crate) struct LoadContext {
     /// each file on it.
     stack: Vec<(PathBuf, Format)>,
     textures: HashMap<PathBuf, TextureId>,
+    /// [`LoadOptions::max_file_bytes`].
+    max_file_bytes: u64,
 }
 
 impl LoadContext {
-    fn new(path: &Path, files: Arc<dyn FileSource>) -> LoadContext {
+    fn new(path: &Path, files: Arc<dyn FileSource>, max_file_bytes: u64) -> LoadContext {
         LoadContext {
             files,
+            max_file_bytes,
             scene: Scene::new(Format::RayA2),
             sources: SourceMap::default(),
             diags: Diagnostics::default(),
@@ -172,7 +219,19 @@ impl LoadContext {
     }
 
     fn load_top_bytes(&mut self, path: &Path, bytes: Arc<[u8]>) -> Result<Scene, Diagnostic> {
-        let format = self.detect_or_refuse(path, &bytes)?;
+        self.load_top_format(path, bytes, None)
+    }
+
+    fn load_top_format(
+        &mut self,
+        path: &Path,
+        bytes: Arc<[u8]>,
+        format: Option<Format>,
+    ) -> Result<Scene, Diagnostic> {
+        let format = match format {
+            Some(f) => f,
+            None => self.detect_or_refuse(path, &bytes)?,
+        };
         self.scene.format = format;
         self.scene.files.push(LoadedFile {
             path: path.to_path_buf(),
@@ -190,6 +249,7 @@ impl LoadContext {
         scene.ambient = part.ambient.unwrap_or(Color::ZERO);
         scene.resolution = part.resolution;
         scene.root = Node::group(part.shapes);
+        expansion::check(&scene, path)?;
         Ok(scene)
     }
 
@@ -224,13 +284,15 @@ impl LoadContext {
         }
     }
 
-    /// The text of a loaded file. Files that are not UTF-8 are read as
-    /// Latin-1-ish lossy text; their spans then point into the converted text.
+    /// The text of a loaded file. In a file that is not UTF-8 each byte of
+    /// an invalid sequence reads as `?`, so every offset into the text is
+    /// the same offset into the file's bytes (where diagnostics count lines
+    /// and columns).
     pub fn text(&mut self, file: FileId) -> Arc<str> {
         let bytes = self.sources.file(file).bytes.clone();
         match std::str::from_utf8(&bytes) {
             Ok(s) => Arc::from(s),
-            Err(_) => Arc::from(String::from_utf8_lossy(&bytes).as_ref()),
+            Err(_) => Arc::from(same_offsets_lossy(&bytes).as_str()),
         }
     }
 
@@ -269,13 +331,29 @@ impl LoadContext {
         what: &str,
     ) -> Result<PathBuf, Diagnostic> {
         self.resolve(name, including).ok_or_else(|| {
-            let here = parent_dir(&self.sources.file(including).path);
-            Diagnostic::error(span, format!("{what} `{name}` not found")).with_note(format!(
-                "looked in {}, {} and the working directory",
-                here.display(),
-                self.top_dir.display()
-            ))
+            Diagnostic::error(span, format!("{what} `{name}` not found"))
+                .with_note(self.search_note(including))
         })
+    }
+
+    /// "looked in A, B and the working directory", each folder once.
+    pub(crate) fn search_note(&self, including: FileId) -> String {
+        let mut folders = vec![parent_dir(&self.sources.file(including).path)];
+        if !folders.contains(&self.top_dir) {
+            folders.push(self.top_dir.clone());
+        }
+        let mut names: Vec<String> = folders
+            .iter()
+            .filter(|f| f.as_path() != Path::new("."))
+            .map(|f| f.display().to_string())
+            .collect();
+        names.push("the working directory".into());
+        let last = names.pop().unwrap_or_default();
+        if names.is_empty() {
+            format!("looked in {last}")
+        } else {
+            format!("looked in {} and {last}", names.join(", "))
+        }
     }
 
     /// Loads an included scene file (`#ray_file`, `#rayfile_include`) as a
@@ -407,6 +485,17 @@ impl LoadContext {
     }
 }
 
+/// `bytes` as text, each byte of an invalid UTF-8 sequence replaced by
+/// `?` (one byte for one byte, where `from_utf8_lossy` puts three).
+fn same_offsets_lossy(bytes: &[u8]) -> String {
+    let mut out = String::with_capacity(bytes.len());
+    for chunk in bytes.utf8_chunks() {
+        out.push_str(chunk.valid());
+        out.push_str(&"?".repeat(chunk.invalid().len()));
+    }
+    out
+}
+
 fn parent_dir(path: &Path) -> PathBuf {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -425,24 +514,31 @@ impl LoadContext {
         self.files.canonical(path)
     }
 
-    /// The bytes of a resolved file, straight from the file source.
-    pub(crate) fn read_raw(&self, path: &Path) -> std::io::Result<Arc<[u8]>> {
-        self.files.read(path)
+    /// The bytes of a resolved file, the size limit checked.
+    pub(crate) fn read_raw(&self, path: &Path) -> Result<Arc<[u8]>, String> {
+        self.read_bytes(path)
     }
 
     /// The bytes of a file that was resolved to `path`, the size limit
     /// checked before reading; the error says why.
     fn read_bytes(&self, path: &Path) -> Result<Arc<[u8]>, String> {
+        let limit = self.max_file_bytes;
+        let too_large = |size: u64| {
+            format!(
+                "file is {size} bytes or more, over the input size limit of {limit} bytes (raise it with --max-input-size)"
+            )
+        };
         let size = self.files.size(path).map_err(|e| match e.kind() {
             std::io::ErrorKind::IsADirectory => "is a directory, not a scene file".to_string(),
             _ => format!("cannot read: {e}"),
         })?;
-        if size > MAX_FILE_BYTES {
-            return Err(format!("file is {size} bytes, more than the 4 GiB limit"));
+        if size > limit {
+            return Err(too_large(size));
         }
         self.files
-            .read(path)
-            .map_err(|e| format!("cannot read: {e}"))
+            .read_at_most(path, limit)
+            .map_err(|e| format!("cannot read: {e}"))?
+            .ok_or_else(|| too_large(limit.saturating_add(1)))
     }
 
     /// `read_bytes` of a scene, MTL or key-frame file, as a diagnostic.

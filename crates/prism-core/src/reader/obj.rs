@@ -79,6 +79,9 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         builder.add_model(ctx, file, &bytes, model, material)?;
     }
     warn_unknown_material_names(ctx, file, &bytes, &materials);
+    for (span, message) in locate::silent_problems(&bytes, file) {
+        ctx.warn(span, message);
+    }
     Ok(Part {
         shapes: builder.finish(ctx, file, &bytes),
         ..Part::default()
@@ -105,7 +108,7 @@ fn load_library(
         }
         Some(path) => match ctx.read_raw(&path) {
             Err(e) => {
-                library.error = Some(format!("cannot be read: {e}"));
+                library.error = Some(e);
                 Err(tobj::LoadError::ReadError)
             }
             Ok(data) => {
@@ -324,7 +327,12 @@ impl MeshBuilder {
         let mut tris = Vec::with_capacity(m.indices.len() / 3);
         for t in m.indices.chunks_exact(3) {
             let v = [t[0], t[1], t[2]].map(|k| (base + k as usize) as u32);
-            if triangle_is_degenerate(p[v[0] as usize], p[v[1] as usize], p[v[2] as usize]) {
+            let corners = v.map(|k| p[k as usize]);
+            if !corners.iter().all(|c| c.is_finite()) {
+                // Reported at the vertex (`locate::silent_problems`).
+                continue;
+            }
+            if triangle_is_degenerate(corners[0], corners[1], corners[2]) {
                 self.degenerate += 1;
             } else {
                 tris.push(Tri { v, material });

@@ -159,6 +159,9 @@ struct BodyReader<'h, S> {
     degenerate: Option<(usize, Span)>,
     /// Faces with fewer than three corners: count and the first one.
     short_faces: Option<(usize, Span)>,
+    /// Vertices with a coordinate that is not a finite 32-bit number:
+    /// count, the first one's index and span.
+    nonfinite: Option<(usize, u64, Span)>,
 }
 
 fn read_body<S: Source>(
@@ -183,6 +186,7 @@ fn read_body<S: Source>(
         vertices_read: false,
         degenerate: None,
         short_faces: None,
+        nonfinite: None,
     };
     let mut seen_vertex = false;
     let mut seen_face = false;
@@ -273,6 +277,8 @@ impl<S: Source> BodyReader<'_, S> {
         }
         let mut values = [0f32; 8];
         for index in 0..element.count {
+            self.src.skip_blanks();
+            let start = self.src.offset();
             for (k, (slot, p)) in layout.slots.iter().zip(&element.properties).enumerate() {
                 let value = match p.ty {
                     PropertyType::Scalar(s) => self.src.value(s),
@@ -288,9 +294,13 @@ impl<S: Source> BodyReader<'_, S> {
                     Slot::Skip => {}
                 }
             }
+            let position = Vec3::new(values[0], values[1], values[2]);
+            if !position.is_finite() {
+                let span = self.span(start, self.src.offset());
+                self.nonfinite.get_or_insert((0, index, span)).0 += 1;
+            }
             let mesh = &mut self.body.mesh;
-            mesh.positions
-                .push(Vec3::new(values[0], values[1], values[2]));
+            mesh.positions.push(position);
             if layout.normals {
                 mesh.normals
                     .push(Vec3::new(values[3], values[4], values[5]));
@@ -379,6 +389,10 @@ impl<S: Source> BodyReader<'_, S> {
             if self.vertices_read {
                 let p = &self.body.mesh.positions;
                 let [a, b, c] = v.map(|k| p[k as usize]);
+                if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+                    // Reported with the vertex.
+                    continue;
+                }
                 if triangle_is_degenerate(a, b, c) {
                     let span = self.span(at, at);
                     self.degenerate.get_or_insert((0, span)).0 += 1;
@@ -418,6 +432,15 @@ impl<S: Source> BodyReader<'_, S> {
                 format!("dropped {count} degenerate (zero-area) triangle(s); the first ends here"),
             ));
         }
+        if let Some((count, index, span)) = self.nonfinite {
+            self.body.warnings.push((
+                span,
+                format!(
+                    "vertex {index} has a coordinate that is not a finite number (NaN, infinite, or beyond {:e}); {count} such vertex(es), the triangles that use them are dropped",
+                    f32::MAX
+                ),
+            ));
+        }
         if let Some((count, span)) = self.short_faces {
             self.body.warnings.push((
                 span,
@@ -441,10 +464,16 @@ impl<S: Source> BodyReader<'_, S> {
 
     fn drop_degenerate_late(&mut self) {
         let p = &self.body.mesh.positions;
+        let corners = |t: &Tri| {
+            t.v.map(|k| p.get(k as usize).copied().unwrap_or(Vec3::ZERO))
+        };
+        // Those with a non-finite corner are reported with the vertex.
+        self.body
+            .tris
+            .retain(|t| corners(t).iter().all(|c| c.is_finite()));
         let before = self.body.tris.len();
         self.body.tris.retain(|t| {
-            let [a, b, c] =
-                t.v.map(|k| p.get(k as usize).copied().unwrap_or(Vec3::ZERO));
+            let [a, b, c] = corners(t);
             !triangle_is_degenerate(a, b, c)
         });
         let dropped = before - self.body.tris.len();

@@ -23,7 +23,7 @@
 //!
 //! The helpers marked `pub(super)` are shared with dialect b (`ray_b.rs`).
 
-use super::lexer::{parse_number, Comments, Lexer, Token};
+use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -216,7 +216,18 @@ impl<'t> Args<'t> {
                 self.accept(t);
                 Ok(v)
             }
-            None => Err(self.wrong(t, "a number")),
+            None => Err(match number_problem(t.text) {
+                Some(problem) => Diagnostic::error(
+                    t.span,
+                    format!(
+                        "`{}` expects a number for `{}`: {problem}",
+                        self.tok.text,
+                        self.arg_name()
+                    ),
+                )
+                .with_note(self.layout_note()),
+                None => self.wrong(t, "a number"),
+            }),
         }
     }
 

@@ -1177,7 +1177,11 @@ mod tests {
     }
 
     fn parse_with(path: &Path, text: &str, setup: impl FnOnce(&mut Reader)) -> Parsed {
-        let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
+        let mut ctx = LoadContext::new(
+            path,
+            Arc::new(crate::reader::DiskFiles),
+            crate::reader::MAX_FILE_BYTES,
+        );
         let file = ctx
             .sources
             .add(path.to_path_buf(), Arc::from(text.as_bytes()));

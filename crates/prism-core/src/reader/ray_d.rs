@@ -35,7 +35,7 @@
 //! [`MAX_NESTING`] deep (macros included), so no input can overflow the
 //! call stack; macro copies are capped at [`MAX_MACRO_NODES`] nodes.
 
-use super::lexer::{parse_number, Comments, Lexer, Token};
+use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -682,6 +682,12 @@ impl<'t, 'c> Reader<'t, 'c> {
         let tok = self.token(what)?;
         if let Some(v) = parse_number(tok.text) {
             return Ok((v, tok.span));
+        }
+        if let Some(problem) = number_problem(tok.text) {
+            return Err(Diagnostic::error(
+                tok.span,
+                format!("`{}`: {what}: {problem}", self.current.name),
+            ));
         }
         match leading_number(tok.text) {
             Some((v, used)) => {

@@ -18,7 +18,11 @@ pub fn read_text(
     text: &str,
     reader: impl FnOnce(&mut LoadContext, FileId) -> Result<Part, Diagnostic>,
 ) -> Read {
-    let mut ctx = LoadContext::new(path, Arc::new(crate::reader::DiskFiles));
+    let mut ctx = LoadContext::new(
+        path,
+        Arc::new(crate::reader::DiskFiles),
+        crate::reader::MAX_FILE_BYTES,
+    );
     let file = ctx
         .sources
         .add(path.to_path_buf(), Arc::from(text.as_bytes()));

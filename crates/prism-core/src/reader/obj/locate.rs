@@ -5,6 +5,7 @@
 
 use super::triangle_is_degenerate;
 use crate::diagnostics::{Diagnostic, FileId, Span};
+use crate::reader::lexer::number_problem;
 use glam::Vec3;
 
 /// Lines with their start offsets, without the `\n` / `\r\n`.
@@ -221,6 +222,88 @@ fn obj_problem(obj: &[u8]) -> Option<(usize, usize, String)> {
         }
     }
     None
+}
+
+/// What tobj accepts without a word: faces of fewer than three corners
+/// (dropped), texture-coordinate or normal indices out of range (tobj's
+/// attributes for them are dropped or wrong), vertex coordinates that are
+/// not finite 32-bit numbers (the triangles using them are dropped). One
+/// warning per kind, at its first line, with the count. One pass over the
+/// lines; numbers are parsed only where a word could be non-finite.
+pub(super) fn silent_problems(obj: &[u8], file: FileId) -> Vec<(Span, String)> {
+    #[derive(Default)]
+    struct Seen {
+        first: Option<(Span, String)>,
+        count: usize,
+    }
+    impl Seen {
+        fn add(&mut self, span: Span, what: impl FnOnce() -> String) {
+            self.count += 1;
+            if self.first.is_none() {
+                self.first = Some((span, what()));
+            }
+        }
+    }
+    let mut counts = Counts::default();
+    let (mut short, mut index, mut nonfinite) = (Seen::default(), Seen::default(), Seen::default());
+    for (at, line) in lines(obj) {
+        let mut w = words(line);
+        match w.next() {
+            Some(b"v") => {
+                counts.v += 1;
+                for word in w.take(3) {
+                    let suspicious = word.len() > 38
+                        || word
+                            .iter()
+                            .any(|b| matches!(b, b'n' | b'N' | b'i' | b'I' | b'e' | b'E'));
+                    let problem = suspicious
+                        .then(|| std::str::from_utf8(word).ok().and_then(number_problem))
+                        .flatten();
+                    if let Some(p) = problem {
+                        let n = counts.v;
+                        nonfinite.add(line_span(file, at, line), || {
+                            format!("vertex {n}: {p}; the triangles that use it are dropped")
+                        });
+                        break;
+                    }
+                }
+            }
+            Some(b"vt") => counts.vt += 1,
+            Some(b"vn") => counts.vn += 1,
+            Some(b"f") => {
+                let corners: Vec<&[u8]> = w.collect();
+                if corners.len() < 3 {
+                    let n = corners.len();
+                    short.add(line_span(file, at, line), || {
+                        format!("a face needs 3 vertices, this one has {n}: it is skipped")
+                    });
+                }
+                for corner in corners {
+                    let parts: Vec<&[u8]> = corner.split(|&b| b == b'/').collect();
+                    let attributes = [("texture coordinate", counts.vt), ("normal", counts.vn)];
+                    for (part, (what, count)) in parts.iter().skip(1).zip(attributes) {
+                        if resolve_index(part, count) == Ok(Some(usize::MAX)) {
+                            let text = String::from_utf8_lossy(corner).into_owned();
+                            index.add(line_span(file, at, line), || {
+                                format!("{what} index out of range in `{text}`: the file defines {count} {what}(s) up to this line; ignored")
+                            });
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let more = |s: Seen| {
+        s.first.map(|(span, msg)| match s.count {
+            1 => (span, msg),
+            n => (span, format!("{msg} ({n} such lines; this is the first)")),
+        })
+    };
+    [more(short), more(index), more(nonfinite)]
+        .into_iter()
+        .flatten()
+        .collect()
 }
 
 /// A diagnostic for a tobj error, pointing at the line that caused it.

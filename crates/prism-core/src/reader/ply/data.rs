@@ -17,6 +17,9 @@ pub trait Source {
     const BINARY: bool;
     fn offset(&self) -> usize;
     fn remaining(&self) -> usize;
+    /// Moves past white space before the next value (ASCII), so `offset`
+    /// is where that value starts.
+    fn skip_blanks(&mut self) {}
     fn value(&mut self, ty: Scalar) -> Result<f64, DataError>;
     /// A list length.
     fn count(&mut self, ty: Scalar) -> Result<usize, DataError> {
@@ -203,6 +206,11 @@ impl Source for Ascii<'_> {
 
     fn remaining(&self) -> usize {
         self.data.len() - self.pos
+    }
+
+    fn skip_blanks(&mut self) {
+        let rest = &self.data[self.pos..];
+        self.pos += rest.iter().take_while(|b| b.is_ascii_whitespace()).count();
     }
 
     fn value(&mut self, _ty: Scalar) -> Result<f64, DataError> {
