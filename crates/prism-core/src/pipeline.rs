@@ -281,12 +281,6 @@ impl Prepared {
                 notes: vec!["--time takes seconds, e.g. --time 1.5".into()],
             });
         }
-        // The scene's own camera is checked before the world is built; the
-        // automatic one is sound by construction.
-        if let Some(camera) = &scene.camera {
-            render::CameraRays::new(camera, options.width, options.height)
-                .map_err(Error::from_render)?;
-        }
         let started = Instant::now();
         let world = World::build(&scene, settings.time).map_err(Error::from_render)?;
         if let Some(d) = extentless_shapes(&world, settings.strict) {
@@ -308,6 +302,15 @@ impl Prepared {
             load,
             build: started.elapsed(),
         })
+    }
+
+    /// The checks [`Prepared::render`] makes before it traces a ray (the
+    /// options, the camera: a zero view direction or up vector, a half
+    /// angle out of range), without rendering: what `prism check` adds to
+    /// the load. A scene whose own camera fails them can still be rendered
+    /// with [`CameraChoice::Automatic`].
+    pub fn validate(&self) -> Result<(), Error> {
+        render::validate(&self.scene, &self.world, &self.options)
     }
 
     /// Step 4: the image.

@@ -9,6 +9,7 @@ use prism_core::pipeline::{Prepared, RenderSettings};
 use prism_core::reader::{load, LoadOptions, Loaded};
 use prism_core::scene::Summary;
 use prism_core::{Error, Severity};
+use std::path::Path;
 
 pub fn run(args: &CheckArgs) -> Result<(), Failure> {
     let options = LoadOptions {
@@ -21,63 +22,16 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
     };
     let mut failed = 0;
     for path in &args.files {
-        let loaded = load(path, &options);
-        print_diagnostics(&loaded);
-        let mut warnings = loaded
-            .diagnostics
-            .iter()
-            .filter(|d| d.severity == Severity::Warning)
-            .count();
-        let mut errors = loaded.all_diagnostics().len() - warnings;
-        let Loaded {
-            result, sources, ..
-        } = loaded;
-        let verdict = match result {
-            Ok(scene) => {
-                let s = Summary::of(&scene);
-                let line = format!(
-                    "ok: {}, {} lights, {} materials, {} shapes ({} triangles)",
-                    scene.format.name(),
-                    scene.lights.len(),
-                    s.materials,
-                    s.shape_count(),
-                    s.triangles,
-                );
-                match Prepared::from_scene(scene, &settings) {
-                    Ok(prepared) => {
-                        for d in prepared.diagnostics() {
-                            err!("{}", sources.render(d));
-                            warnings += 1;
-                        }
-                        Some(line)
-                    }
-                    Err(Error::Scene { diagnostics, .. }) => {
-                        for d in &diagnostics {
-                            err!("{}", sources.render(d));
-                        }
-                        errors += diagnostics.len();
-                        None
-                    }
-                    Err(e) => {
-                        err!("{}: {e}\n", path.display());
-                        errors += 1;
-                        None
-                    }
-                }
-            }
-            Err(_) => None,
-        };
-        match verdict {
-            Some(line) => outln!("{}: {line}{}", path.display(), plural_warnings(warnings))?,
-            None => {
+        // A bug met in one file (the panic hook has printed it) is that
+        // file's failure; the others are still checked.
+        let checked = std::panic::catch_unwind(|| check_one(path, &options, &settings));
+        match checked {
+            Ok(Ok(true)) => {}
+            Ok(Ok(false)) => failed += 1,
+            Ok(Err(e)) => return Err(e),
+            Err(_) => {
                 failed += 1;
-                outln!(
-                    "{}: refused: {} error{}{}",
-                    path.display(),
-                    errors,
-                    if errors == 1 { "" } else { "s" },
-                    plural_warnings(warnings)
-                )?;
+                outln!("{}: refused: internal error", path.display())?;
             }
         }
     }
@@ -85,6 +39,79 @@ pub fn run(args: &CheckArgs) -> Result<(), Failure> {
         Err(Failure::BadInput)
     } else {
         Ok(())
+    }
+}
+
+/// Checks one file and prints its diagnostics and summary line; whether
+/// it passed.
+fn check_one(
+    path: &Path,
+    options: &LoadOptions,
+    settings: &RenderSettings,
+) -> Result<bool, Failure> {
+    let loaded = load(path, options);
+    print_diagnostics(&loaded);
+    let mut warnings = loaded
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == Severity::Warning)
+        .count();
+    let mut errors = loaded.all_diagnostics().len() - warnings;
+    let Loaded {
+        result, sources, ..
+    } = loaded;
+    let verdict = match result {
+        Ok(scene) => {
+            let s = Summary::of(&scene);
+            let line = format!(
+                "ok: {}, {} lights, {} materials, {} shapes ({} triangles)",
+                scene.format.name(),
+                scene.lights.len(),
+                s.materials,
+                s.shape_count(),
+                s.triangles,
+            );
+            let prepared =
+                Prepared::from_scene(scene, settings).and_then(|p| p.validate().map(|()| p));
+            match prepared {
+                Ok(prepared) => {
+                    for d in prepared.diagnostics() {
+                        err!("{}", sources.render(d));
+                        warnings += 1;
+                    }
+                    Some(line)
+                }
+                Err(Error::Scene { diagnostics, .. }) => {
+                    for d in &diagnostics {
+                        err!("{}", sources.render(d));
+                    }
+                    errors += diagnostics.len();
+                    None
+                }
+                Err(e) => {
+                    err!("{}: {e}\n", path.display());
+                    errors += 1;
+                    None
+                }
+            }
+        }
+        Err(_) => None,
+    };
+    match verdict {
+        Some(line) => {
+            outln!("{}: {line}{}", path.display(), plural_warnings(warnings))?;
+            Ok(true)
+        }
+        None => {
+            outln!(
+                "{}: refused: {} error{}{}",
+                path.display(),
+                errors,
+                if errors == 1 { "" } else { "s" },
+                plural_warnings(warnings)
+            )?;
+            Ok(false)
+        }
     }
 }
 

@@ -203,7 +203,7 @@ pub fn number_problem(text: &str) -> Option<String> {
         ))
     } else if v.abs() > MAX_MAGNITUDE {
         Some(format!(
-            "`{text}` is out of range: the largest magnitude is {MAX_MAGNITUDE:e} (geometry is stored in 32-bit floats)"
+            "`{text}` is out of range: the largest magnitude is 3.4e38 (geometry is stored in 32-bit floats)"
         ))
     } else {
         None

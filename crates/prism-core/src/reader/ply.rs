@@ -436,8 +436,7 @@ impl<S: Source> BodyReader<'_, S> {
             self.body.warnings.push((
                 span,
                 format!(
-                    "vertex {index} has a coordinate that is not a finite number (NaN, infinite, or beyond {:e}); {count} such vertex(es), the triangles that use them are dropped",
-                    f32::MAX
+                    "vertex {index} has a coordinate that is not a finite number (NaN, infinite, or beyond 3.4e38); {count} such vertex(es), the triangles that use them are dropped"
                 ),
             ));
         }

@@ -61,6 +61,25 @@ pub(crate) struct Rendered {
     pub stats: RayStats,
 }
 
+/// The checks `render` makes before tracing: the options, then the camera
+/// (the scene's, or the automatic one framing `world`).
+pub(crate) fn validate(scene: &Scene, world: &World, options: &RenderOptions) -> Result<(), Error> {
+    validate_camera(scene, world, options).map(|_| ())
+}
+
+fn validate_camera(
+    scene: &Scene,
+    world: &World,
+    options: &RenderOptions,
+) -> Result<CameraRays, Error> {
+    options.validate().map_err(Error::from_render)?;
+    let (width, height) = (options.width, options.height);
+    let camera = scene
+        .camera
+        .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
+    CameraRays::new(&camera, width, height).map_err(Error::from_render)
+}
+
 /// Renders `scene` (flattened into `world`) with `options`. The camera is
 /// the scene's, or when it has none the automatic mesh camera of SPEC 6
 /// ([`mesh_view::auto_camera`]) framing `world.bounds()`. `control`'s
@@ -72,12 +91,7 @@ pub(crate) fn render(
     options: &RenderOptions,
     control: &Control,
 ) -> Result<Rendered, Error> {
-    options.validate().map_err(Error::from_render)?;
-    let (width, height) = (options.width, options.height);
-    let camera = scene
-        .camera
-        .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
-    let rays = CameraRays::new(&camera, width, height).map_err(Error::from_render)?;
+    let rays = validate_camera(scene, world, options)?;
     let tracer = Whitted::new(scene, world, options);
 
     let region = options.region();

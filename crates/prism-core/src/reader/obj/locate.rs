@@ -297,7 +297,7 @@ pub(super) fn silent_problems(obj: &[u8], file: FileId) -> Vec<(Span, String)> {
     let more = |s: Seen| {
         s.first.map(|(span, msg)| match s.count {
             1 => (span, msg),
-            n => (span, format!("{msg} ({n} such lines; this is the first)")),
+            n => (span, format!("{msg} ({n} in all; this is the first)")),
         })
     };
     [more(short), more(index), more(nonfinite)]
