@@ -149,6 +149,8 @@ pub struct RenderSettings {
     pub aov: Option<Aov>,
     /// Warnings become errors.
     pub strict: bool,
+    /// The largest input file read ([`LoadOptions::max_file_bytes`]).
+    pub max_input_bytes: u64,
     /// Which threads render.
     pub execution: Execution,
     /// Largest number of bytes the images may take.
@@ -177,6 +179,7 @@ impl Default for RenderSettings {
             lights: None,
             aov: o.aov,
             strict: false,
+            max_input_bytes: crate::reader::MAX_FILE_BYTES,
             execution: o.execution,
             memory_limit: o.memory_limit,
             region: None,
@@ -236,6 +239,7 @@ impl Prepared {
         let started = Instant::now();
         let loaded = input.load(&LoadOptions {
             strict: settings.strict,
+            max_file_bytes: settings.max_input_bytes,
         });
         let (mut diagnostics, sources) = (loaded.diagnostics, loaded.sources);
         let scene = match loaded.result {
@@ -272,6 +276,12 @@ impl Prepared {
         apply_view(&mut scene, settings);
         let options = render_options(&scene, settings);
         options.validate().map_err(Error::from_render)?;
+        if !settings.time.is_finite() {
+            return Err(Error::Render {
+                message: format!("the time {} is not a finite number", settings.time),
+                notes: vec!["--time takes seconds, e.g. --time 1.5".into()],
+            });
+        }
         let started = Instant::now();
         let world = World::build(&scene, settings.time).map_err(Error::from_render)?;
         if let Some(d) = extentless_shapes(&world, settings.strict) {
@@ -293,6 +303,15 @@ impl Prepared {
             load,
             build: started.elapsed(),
         })
+    }
+
+    /// The checks [`Prepared::render`] makes before it traces a ray (the
+    /// options, the camera: a zero view direction or up vector, a half
+    /// angle out of range), without rendering: what `prism check` adds to
+    /// the load. A scene whose own camera fails them can still be rendered
+    /// with [`CameraChoice::Automatic`].
+    pub fn validate(&self) -> Result<(), Error> {
+        render::validate(&self.scene, &self.world, &self.options)
     }
 
     /// Step 4: the image.
@@ -422,8 +441,8 @@ pub fn render_scene(
 /// having no camera, the automatic camera from the renderer); then the
 /// caller's camera and lights replace the scene's.
 fn apply_view(scene: &mut Scene, settings: &RenderSettings) {
-    if scene.format.is_mesh() && scene.lights.is_empty() {
-        scene.lights.push(mesh_view::auto_light());
+    if let Some(light) = automatic_light(scene) {
+        scene.lights.push(light);
     }
     match settings.camera {
         CameraChoice::Scene => {}
@@ -433,6 +452,12 @@ fn apply_view(scene: &mut Scene, settings: &RenderSettings) {
     if let Some(lights) = &settings.lights {
         scene.lights = lights.clone();
     }
+}
+
+/// The light SPEC 6 gives `scene` when it is rendered without `--light`: a
+/// mesh file with no light of its own gets the automatic light.
+pub fn automatic_light(scene: &Scene) -> Option<Light> {
+    (scene.format.is_mesh() && scene.lights.is_empty()).then(mesh_view::auto_light)
 }
 
 /// The renderer's options: the settings with the image size settled.

@@ -263,6 +263,7 @@ pub fn references(
         let input = SceneInput::path(&scene.path);
         let load = input.load(&LoadOptions {
             strict: scene.settings.strict,
+            max_file_bytes: scene.settings.max_input_bytes,
         });
         let text = |ds: &[prism_core::Diagnostic], sources: &SourceMap| {
             ds.iter().map(|d| sources.render(d)).collect::<Vec<_>>()

@@ -264,6 +264,7 @@ impl Suspects {
 fn load(input: &SceneInput, settings: &RenderSettings) -> Result<Scene, Error> {
     let loaded = input.load(&LoadOptions {
         strict: settings.strict,
+        max_file_bytes: settings.max_input_bytes,
     });
     loaded.result.map_err(|e| Error::Scene {
         diagnostics: vec![e],

@@ -3,7 +3,7 @@
 //! the reference and attributes the difference.
 
 use crate::cli::DiffArgs;
-use crate::write::write_image;
+use crate::write::Output;
 use crate::Failure;
 use prism_core::pipeline::SceneInput;
 use prism_core::render::Film;
@@ -21,6 +21,11 @@ pub fn run(args: &DiffArgs) -> Result<(), Failure> {
             args.min_within
         )));
     }
+    // Checked before any work, like `prism render`'s output.
+    let heatmap_out = (args.heatmap.as_deref())
+        .map(Output::open)
+        .transpose()
+        .map_err(bad)?;
     let (a_name, b_name, a, b, suspects) = match (&args.scene, &args.test) {
         (Some(_), Some(_)) => {
             return Err(bad(
@@ -86,18 +91,19 @@ pub fn run(args: &DiffArgs) -> Result<(), Failure> {
         thresholds,
         attribution,
     );
-    if let Some(path) = &args.heatmap {
+    if let Some(out) = heatmap_out {
+        let path = out.path().to_path_buf();
         let map = heatmap(&comparison.flip_map, a.width, a.height)
             .ok_or_else(|| Failure::Internal("the error map has the wrong size".into()))?;
         let picture = side_by_side(&[&a, &b, &map])
             .ok_or_else(|| Failure::Internal("cannot place the heatmap".into()))?;
-        write_image(path, &film(&picture))
+        out.write_image(&film(&picture))
             .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
     }
     if args.json {
-        println!("{}", report.json());
+        crate::stdio::outln!("{}", report.json())?;
     } else {
-        print!("{}", report.text());
+        crate::stdio::out!("{}", report.text())?;
     }
     if agree {
         Ok(())
@@ -122,7 +128,7 @@ fn film(p: &Picture) -> Film {
 }
 
 fn bad(message: String) -> Failure {
-    eprintln!("prism: error: {message}");
+    crate::stdio::errln!("prism: error: {message}");
     Failure::BadInput
 }
 

@@ -25,7 +25,7 @@ pub fn run(args: &ExplainArgs) -> Result<(), Failure> {
     } else {
         to_text(&prepared, &explained)
     };
-    crate::stdout::print(&out)
+    crate::stdio::out!("{out}")
 }
 
 /// `"X,Y"`, both non-negative integers.

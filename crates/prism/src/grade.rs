@@ -19,20 +19,22 @@ pub fn run(args: &GradeArgs) -> Result<(), Failure> {
         grade::grade(&args.manifest, &args.submissions, &options).map_err(|e| match e {
             GradeError::Scenes(diagnostics) => {
                 for d in diagnostics {
-                    eprint!("{d}");
+                    crate::stdio::err!("{d}");
                 }
-                eprintln!("prism: error: no image was graded: fix the scenes above first");
+                crate::stdio::errln!(
+                    "prism: error: no image was graded: fix the scenes above first"
+                );
                 Failure::BadInput
             }
             GradeError::Manifest(_) | GradeError::Submissions(..) => {
-                eprintln!("prism: error: {e}");
+                crate::stdio::errln!("prism: error: {e}");
                 Failure::BadInput
             }
             GradeError::Internal(m) => Failure::Internal(m),
         })?;
     for r in &grades.references {
         for w in &r.warnings {
-            eprint!("{w}");
+            crate::stdio::err!("{w}");
         }
     }
     let files = [
@@ -51,7 +53,7 @@ pub fn run(args: &GradeArgs) -> Result<(), Failure> {
         .filter(|c| c.outcome == Outcome::Pass)
         .count();
     let rendered = grades.references.iter().filter(|r| !r.from_cache).count();
-    eprintln!(
+    crate::stdio::errln!(
         "{}: {} students × {} scenes, {} of {} images pass; {} references rendered, {} from the cache; {:.2} s",
         out.display(),
         grades.students.len(),
