@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test: the cargo workspace's, then the Python package's against
-# a wheel built from this checkout into a virtual environment under target/.
+# a wheel built from this checkout into a virtual environment under target/,
+# then the web page's in headless Chromium (web/test.sh).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -15,3 +16,6 @@ fi
 "$venv/bin/pip" install --quiet --force-reinstall --no-deps ./crates/prism-py
 # The tests compare with the command line's output: it was built by cargo test.
 "$venv/bin/python" -m pytest -q crates/prism-py/tests
+
+# The page's tests compare with the same command line (web/test.sh).
+web/test.sh

@@ -20,6 +20,7 @@
 #![deny(missing_docs)]
 
 pub mod accel;
+pub(crate) mod clock;
 pub(crate) mod diagnostics;
 pub(crate) mod error;
 pub mod geometry;

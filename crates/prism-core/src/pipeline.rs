@@ -26,6 +26,7 @@
 //! [`Prepared`] keeps steps 1-3 apart from step 4, for callers that render
 //! one world several times or query it themselves (the benchmarks).
 
+use crate::clock::Instant;
 use crate::diagnostics::{Diagnostic, Severity, SourceMap};
 use crate::error::Error;
 use crate::geometry::World;
@@ -36,7 +37,7 @@ use crate::render::{
 use crate::scene::{Camera, Light, Scene};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Where a scene comes from.
 #[derive(Clone)]
@@ -296,8 +297,23 @@ impl Prepared {
 
     /// Step 4: the image.
     pub fn render(&self, control: &Control) -> Result<Rendered, Error> {
+        self.render_with(&self.options, control)
+    }
+
+    /// Step 4 for the rectangle `region` of the image alone (a tile that
+    /// one of several workers renders): its pixels are those of the whole
+    /// image's render there.
+    pub fn render_region(&self, region: Region, control: &Control) -> Result<Rendered, Error> {
+        let options = RenderOptions {
+            region: Some(region),
+            ..self.options.clone()
+        };
+        self.render_with(&options, control)
+    }
+
+    fn render_with(&self, options: &RenderOptions, control: &Control) -> Result<Rendered, Error> {
         let started = Instant::now();
-        let out = render::render(&self.scene, &self.world, &self.options, control)?;
+        let out = render::render(&self.scene, &self.world, options, control)?;
         Ok(Rendered {
             image: out.image,
             aov: self.options.aov.zip(out.aov),

@@ -11,6 +11,14 @@ use super::build::{build_binary, Built, MAX_DEPTH};
 use crate::kernels::cpu::has_avx2;
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::simd::{Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
+
+/// The kernel of a query when AVX2 is not there: SIMD128 in the browser
+/// build (compiled in, every engine has it), else the portable one. The
+/// kernels agree bit for bit.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+type Fallback = crate::kernels::simd::Simd128;
+#[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
+type Fallback = Portable;
 use crate::kernels::{Aabb, Ray};
 use std::mem::MaybeUninit;
 
@@ -187,7 +195,7 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.closest_avx2(root, ray, t_max, visitor) };
         }
-        self.closest_with::<Portable>(root, ray, t_max, visitor)
+        self.closest_with::<Fallback>(root, ray, t_max, visitor)
     }
 
     /// Visits every leaf the ray meets on `[0, t_max]` until
@@ -200,7 +208,7 @@ impl Bvh {
             // SAFETY: the CPU has AVX2 and FMA.
             return unsafe { self.any_avx2(root, ray, t_max, visitor) };
         }
-        self.any_with::<Portable>(root, ray, t_max, visitor)
+        self.any_with::<Fallback>(root, ray, t_max, visitor)
     }
 
     /// The portable traversals, for testing them on machines with AVX2.

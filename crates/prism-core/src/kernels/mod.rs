@@ -9,7 +9,8 @@
 //! * `simd`: the 8-lane box and triangle tests of the BVH's nodes and leaves
 //!   (`Boxes8`, `Triangles8`, `LANES`) and the packets' one-triangle,
 //!   sixteen-ray leaf test: `Portable`, and `Avx2` chosen at run time, with
-//!   bit-identical results.
+//!   bit-identical results; the browser build's BVH queries use the box and
+//!   triangle tests of `Simd128` (wasm32 `+simd128`, `simd128.rs`).
 //! * `cpu`: run-time detection of AVX2 and AVX-512 (`has_avx2`,
 //!   `has_avx512`).
 //! * `pages`: the big arrays on transparent huge pages.

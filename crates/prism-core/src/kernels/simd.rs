@@ -163,6 +163,12 @@ impl Kernel for Portable {
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
 
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+#[path = "simd128.rs"]
+mod simd128;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+pub use simd128::Simd128;
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{Boxes8, Kernel, RayBoxes, TriLanes, Triangles8, FAR_SCALE, LANES};
