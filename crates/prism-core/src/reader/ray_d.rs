@@ -2594,6 +2594,7 @@ mod tests {
         "/*/",
     ];
 
+    #[cfg(not(target_os = "wasi"))]
     proptest::proptest! {
         #[test]
         fn arbitrary_directive_soup_never_panics(
