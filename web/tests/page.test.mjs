@@ -99,7 +99,7 @@ test('a dropped scene with its included files renders the bytes of prism render'
 });
 
 test('a syntax error shows the CLI diagnostic, marked on its line in the editor', async () => {
-  const scene = '#camera 0 0 5  0 0 -1  0 1 0  0.5\n#light_point 1 1 1  0 5 5\n'
+  const scene = '#camera 0 0 5  0 0 -1  0 1 0  0.5\n#background 0 0 0\n'
     + '#shape_sphere 0 0 0 zero 1\n';
   const dir = mkdtempSync(join(tmpdir(), 'prism-web-bad-'));
   try {
@@ -131,10 +131,10 @@ test('an edit in the editor re-renders the edited scene', async () => {
   assert.equal(await waitForEnd(page), 'done');
   await page.evaluate(() => { document.documentElement.dataset.state = ''; });
   await page.click('.cm-content');
-  await page.keyboard.press('Control+Home');
-  await page.keyboard.type('bogus\n');
+  await page.keyboard.press('Control+a');
+  await page.keyboard.type('s 0 0 0 zero\n');
   assert.equal(await waitForEnd(page), 'error');
-  assert.match(await page.textContent('#diagnostics'), /^balls\.nff:1:1: error: /);
+  assert.match(await page.textContent('#diagnostics'), /^balls\.nff:1:9: error: .* found `zero`/);
 });
 
 test('Stop ends a long render before it finishes', async () => {
