@@ -12,11 +12,11 @@ const SCENE: &str = "#background 0.1 0.2 0.3\n#ambient 0.2 0.2 0.2\n\
 #camera 0 0 5  0 0 -1  0 1 0  0.5\n\
 #ray_file_num 1\n#ray_file ball.ray\n\
 #light_num 1\n#light_point\n 1 1 1\n 2 3 4\n 1 0 0\n";
-const BALL: &str = "#material_num 1\n#material\n 0.1 0.1 0.1\n 0.8 0.2 0.2\n 0.5 0.5 0.5\n 0 0 0\n 0 0 0\n 20 1 1\n\
-#shape_num 2\n#shape_sphere 0  0 0 0  1\n#shape_sphere 0  1.2 0.8 -1  0.6\n";
+const MATERIAL: &str = "#material_num 1\n#material\n 0.1 0.1 0.1\n 0.8 0.2 0.2\n 0.5 0.5 0.5\n 1 1 1 20\n 0 0 0\n 1.05\n -1\n !!\n";
+const BALLS: &str = "#shape_sphere 0  0 0 0  1\n#shape_sphere 0  1.2 0.8 -1  0.6\n";
 
 fn files() -> MemoryFiles {
-    MemoryFiles::new().with("ball.ray", BALL.as_bytes().to_vec())
+    MemoryFiles::new().with("ball.ray", format!("{MATERIAL}{BALLS}").into_bytes())
 }
 
 fn options() -> Options {
@@ -121,9 +121,8 @@ fn a_progress_callback_returning_false_stops_the_render() {
 
 #[test]
 fn a_bad_scene_reports_the_cli_text_with_line_and_column() {
-    let text = SCENE.replace(
-        "#ray_file_num 1\n#ray_file ball.ray\n",
-        "#shape_num 1\n#shape_sphere 0 0 0 zero 1\n",
+    let text = format!(
+        "#background 0 0 0\n#camera 0 0 5  0 0 -1  0 1 0  0.5\n{MATERIAL}#shape_sphere 0 0 0 zero 1\n"
     );
     let failure = match Session::open(
         Some("bad.ray"),
@@ -137,10 +136,10 @@ fn a_bad_scene_reports_the_cli_text_with_line_and_column() {
     let first = &failure.notes[0];
     assert_eq!(first.severity, "error");
     assert_eq!(first.path.as_deref(), Some("bad.ray"));
-    assert_eq!(first.line, Some(5));
+    assert_eq!(first.line, Some(13));
     assert_eq!(first.column, Some(21));
     assert!(
-        first.text.starts_with("bad.ray:5:21: error: "),
+        first.text.starts_with("bad.ray:13:21: error: "),
         "{}",
         first.text
     );
