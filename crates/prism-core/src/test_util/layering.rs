@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 /// The top-level modules, lowest first: a module may use the ones before it.
 const LAYERS: &[&str] = &[
     "test_util",   // helpers for the unit tests, uses nothing
+    "clock",       // the pipeline's stopwatch (none on wasm32-unknown-unknown), uses nothing
     "diagnostics", // source positions and messages
     "error",       // the library's error, over diagnostics
     "scene",       // the scene model
