@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # Runs every test: the cargo workspace's, then the Python package's against
-# a wheel built from this checkout into a virtual environment under target/.
+# a wheel built from this checkout into a virtual environment under target/,
+# then the web page's in headless Chromium (web/test.sh).
 set -euo pipefail
 cd "$(dirname "$0")"
+
+# What a fresh machine lacks (each step skipped when present).
+scripts/test-deps.sh
 
 cargo test --workspace
 
@@ -20,3 +24,5 @@ fi
 # installs it), driven by Playwright's Python client; no browser download.
 "$venv/bin/pip" install --quiet playwright
 "$venv/bin/python" -m pytest -q crates/prism-diff/tests/browser
+# The page's tests compare with the same command line (web/test.sh).
+web/test.sh
