@@ -1,28 +1,10 @@
 //! The `prism` command as a user runs it: exit codes, diagnostics on
 //! standard error, output files.
 
+mod common;
+
+use common::{prism, stderr, temp_dir};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn prism(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prism"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run prism")
-}
-
-/// A fresh folder for one test's files, removed when the value is dropped.
-fn temp_dir(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("prism-cli-{name}-"))
-        .tempdir()
-        .expect("create a temporary folder")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 const SPHERE: &str = "#camera 0 0 5 0 0 -1 0 1 0 0.5\n#light_num 1\n#light_dir 1 1 1 0 0 -1\n\
 #material_num 1\n#material 0 0 0 .1 .1 .1 .5 .5 .5 0 0 0 1 0 0 0 1 -1 !m!\n#shape_sphere 0 0 0 0 1\n";

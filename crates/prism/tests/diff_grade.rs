@@ -1,31 +1,10 @@
 //! `prism diff` and `prism grade` as a user runs them: the printed numbers
 //! on hand-made images, every exit status, the files written.
 
+mod common;
+
+use common::{prism, stderr, stdout, temp_dir};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn prism(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prism"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run prism")
-}
-
-fn temp_dir(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("prism-diff-{name}-"))
-        .tempdir()
-        .expect("create a temporary folder")
-}
-
-fn out(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn err(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// A binary PPM of `w × h` pixels made by `f`.
 fn ppm(dir: &Path, name: &str, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
@@ -70,8 +49,8 @@ fn identical_images_agree_with_infinite_psnr() {
     let d = temp_dir("same");
     class(d.path());
     let o = prism(&["diff", "ref.ppm", "same.ppm"], d.path());
-    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
-    let t = out(&o);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let t = stdout(&o);
     assert!(
         t.starts_with("ref.ppm vs same.ppm: 20×10, tolerance 2 levels\n"),
         "{t}"
@@ -89,9 +68,9 @@ fn a_one_level_shift_agrees_within_two_levels_and_not_within_zero() {
     let d = temp_dir("shift");
     class(d.path());
     let o = prism(&["diff", "ref.ppm", "shift.ppm"], d.path());
-    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // Mean 1, max 1, PSNR 20·log10(255) = 48.13 dB in every channel.
-    let t = out(&o);
+    let t = stdout(&o);
     for ch in ["R", "G", "B", "all"] {
         let row = format!("\n{ch:<5}  100.000 %    1.000    1     48.13 ");
         assert!(t.contains(&row), "{row:?} in {t}");
@@ -101,7 +80,7 @@ fn a_one_level_shift_agrees_within_two_levels_and_not_within_zero() {
         d.path(),
     );
     assert_eq!(o.status.code(), Some(3));
-    let t = out(&o);
+    let t = stdout(&o);
     assert!(
         t.contains("\nall      0.000 %    1.000    1     48.13 "),
         "{t}"
@@ -120,8 +99,8 @@ fn a_single_bad_pixel_differs_when_every_pixel_must_agree() {
         &["diff", "ref.ppm", "onebad.ppm", "--min-within", "1"],
         d.path(),
     );
-    assert_eq!(o.status.code(), Some(3), "{}", err(&o));
-    let t = out(&o);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let t = stdout(&o);
     // 199 of 200 within. Green: mean 100/200 = 0.5, max 100, MSE
     // 10000/200 = 50: 10·log10(65025/50) = 31.14 dB. Overall: mean
     // 100/600, MSE 10000/600: 35.91 dB.
@@ -145,7 +124,7 @@ fn a_single_bad_pixel_differs_when_every_pixel_must_agree() {
     );
     // 199/200 is exactly the default 99.5 %: that agrees.
     let o = prism(&["diff", "ref.ppm", "onebad.ppm"], d.path());
-    assert_eq!(o.status.code(), Some(0), "{}", out(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     // A tolerance above the error: every pixel within.
     let o = prism(
         &[
@@ -159,7 +138,7 @@ fn a_single_bad_pixel_differs_when_every_pixel_must_agree() {
         ],
         d.path(),
     );
-    assert_eq!(o.status.code(), Some(0), "{}", out(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
 }
 
 #[test]
@@ -167,8 +146,8 @@ fn swapped_channels_differ_and_are_named() {
     let d = temp_dir("bgr");
     class(d.path());
     let o = prism(&["diff", "ref.ppm", "bgr.ppm", "--json"], d.path());
-    assert_eq!(o.status.code(), Some(3), "{}", err(&o));
-    let j = out(&o);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let j = stdout(&o);
     assert!(j.contains("\"agree\": false"), "{j}");
     assert!(j.contains("red and blue swapped"), "{j}");
     // Green is untouched: within 1, PSNR infinite (null).
@@ -176,9 +155,9 @@ fn swapped_channels_differ_and_are_named() {
     assert!(g.starts_with("\"g\": {\n      \"within\": 1.0,\n      \"mean\": 0.0,\n      \"max\": 0,\n      \"psnr_db\": null,"), "{g}");
     let o = prism(&["diff", "ref.ppm", "bgr.ppm"], d.path());
     assert!(
-        out(&o).contains("\nhint: your image matches the reference with red and blue swapped"),
+        stdout(&o).contains("\nhint: your image matches the reference with red and blue swapped"),
         "{}",
-        out(&o)
+        stdout(&o)
     );
 }
 
@@ -204,8 +183,8 @@ fn bad_input_exits_2_with_a_clear_message() {
     ] {
         let o = prism(&args, d.path());
         assert_eq!(o.status.code(), Some(2), "{args:?}");
-        assert!(err(&o).contains(words), "{args:?}: {}", err(&o));
-        assert!(out(&o).is_empty());
+        assert!(stderr(&o).contains(words), "{args:?}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty());
     }
 }
 
@@ -261,7 +240,7 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
         ],
         dir,
     );
-    assert!(o.status.success(), "{}", err(&o));
+    assert!(o.status.success(), "{}", stderr(&o));
     for s in ["ann", "bob"] {
         std::fs::create_dir_all(dir.join("subs").join(s)).unwrap();
     }
@@ -270,11 +249,11 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
         &["grade", "class.toml", "subs", "-o", "out", "--threads", "2"],
         dir,
     );
-    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        err(&o).contains("2 students × 1 scenes, 1 of 2 images pass; 1 references rendered"),
+        stderr(&o).contains("2 students × 1 scenes, 1 of 2 images pass; 1 references rendered"),
         "{}",
-        err(&o)
+        stderr(&o)
     );
     let csv = std::fs::read_to_string(dir.join("out/grades.csv")).unwrap();
     assert!(csv.contains("\nann,ball,pass,4,4,1.000000,"), "{csv}");
@@ -290,9 +269,9 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
     // A second run takes the reference from the cache.
     let o = prism(&["grade", "class.toml", "subs", "-o", "out"], dir);
     assert!(
-        err(&o).contains("0 references rendered, 1 from the cache"),
+        stderr(&o).contains("0 references rendered, 1 from the cache"),
         "{}",
-        err(&o)
+        stderr(&o)
     );
 
     // A broken scene: its diagnostic, exit 2, and nothing graded.
@@ -303,7 +282,7 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
     .unwrap();
     let o = prism(&["grade", "class.toml", "subs", "-o", "out2"], dir);
     assert_eq!(o.status.code(), Some(2));
-    let e = err(&o);
+    let e = stderr(&o);
     assert!(e.contains("ball.ray:6:21: error: "), "{e}");
     assert!(e.contains("no image was graded"), "{e}");
     assert!(!dir.join("out2/grades.csv").exists());
@@ -315,8 +294,8 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
     .unwrap();
     let o = prism(&["grade", "bad.toml", "subs"], dir);
     assert_eq!(o.status.code(), Some(2));
-    assert!(err(&o).contains("depht"), "{}", err(&o));
+    assert!(stderr(&o).contains("depht"), "{}", stderr(&o));
     let o = prism(&["grade", "class.toml", "nobody"], dir);
     assert_eq!(o.status.code(), Some(2));
-    assert!(err(&o).contains("nobody: cannot list"), "{}", err(&o));
+    assert!(stderr(&o).contains("nobody: cannot list"), "{}", stderr(&o));
 }

@@ -1,20 +1,9 @@
 //! `prism diff MINE --scene SCENE`: the reference rendered from the scene,
 //! the differing pixels placed on their objects, the mistake named.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn prism(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prism"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run prism")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+use common::{prism, stderr, stdout};
 
 /// Two balls over a floor under two lights (NFF), at 96×72.
 const SCENE: &str = "v\nfrom 0 1 6\nat 0 0 0\nup 0 1 0\nangle 40\nhither 1\nresolution 96 72\n\
@@ -31,10 +20,10 @@ fn a_render_without_shadows_is_named_and_placed() {
         &["render", "s.nff", "--no-shadows", "-o", "mine.png", "-q"],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let o = prism(&["diff", "mine.png", "--scene", "s.nff"], dir.path());
-    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
-    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let out = stdout(&o);
     assert!(
         out.contains("your image matches the reference without shadows"),
         "{out}"
@@ -53,7 +42,7 @@ fn a_render_without_shadows_is_named_and_placed() {
     // Its own render agrees with the scene.
     prism(&["render", "s.nff", "-o", "same.png", "-q"], dir.path());
     let o = prism(&["diff", "same.png", "--scene", "s.nff"], dir.path());
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
 }
 
 #[test]
@@ -63,13 +52,9 @@ fn scene_with_two_images_or_a_bad_scene_exits_2() {
     prism(&["render", "s.nff", "-o", "a.png", "-q"], dir.path());
     let o = prism(&["diff", "a.png", "a.png", "--scene", "s.nff"], dir.path());
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("one image"), "{}", text(&o.stderr));
+    assert!(stderr(&o).contains("one image"), "{}", stderr(&o));
     std::fs::write(dir.path().join("bad.nff"), "v\nfrom 0 0 oops\n").unwrap();
     let o = prism(&["diff", "a.png", "--scene", "bad.nff"], dir.path());
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("bad.nff:2:"),
-        "{}",
-        text(&o.stderr)
-    );
+    assert!(stderr(&o).contains("bad.nff:2:"), "{}", stderr(&o));
 }

@@ -2,20 +2,9 @@
 //! directive, the JSON's 8-bit value is the rendered pixel's, and bad
 //! pixels or options exit 2.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn prism(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prism"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run prism")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+use common::{prism, stderr, stdout};
 
 /// A mirror-ish sphere beside a glass box under a directional light: the
 /// centre pixel has a shadow ray and a reflected branch, the box's pixels
@@ -42,7 +31,7 @@ fn ppm_pixel(ppm: &[u8], x: usize, y: usize) -> [u8; 3] {
         }
         fields += 1;
     }
-    let header = text(&ppm[..at]);
+    let header = String::from_utf8_lossy(&ppm[..at]);
     let width: usize = header.split_whitespace().nth(1).unwrap().parse().unwrap();
     let i = at + 1 + 3 * (y * width + x);
     [ppm[i], ppm[i + 1], ppm[i + 2]]
@@ -57,15 +46,15 @@ fn the_tree_names_objects_by_their_directive_and_matches_the_render() {
         &[&["render", "s.ray", "-o", "s.ppm", "-q"][..], &size].concat(),
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let ppm = std::fs::read(dir.path().join("s.ppm")).unwrap();
 
     let o = prism(
         &[&["explain", "s.ray", "--pixel", "20,15"][..], &size].concat(),
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let tree = text(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tree = stdout(&o);
     assert!(tree.contains("hit `#shape_sphere` at s.ray:7"), "{tree}");
     assert!(tree.contains("light 0:"), "{tree}");
     assert!(tree.contains("reflected ray from"), "{tree}");
@@ -84,7 +73,7 @@ fn the_tree_names_objects_by_their_directive_and_matches_the_render() {
             .concat(),
             dir.path(),
         );
-        assert!(o.status.success(), "{}", text(&o.stderr));
+        assert!(o.status.success(), "{}", stderr(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
         let rgb8: Vec<u8> = (v["rgb8"].as_array().unwrap().iter())
             .map(|c| c.as_u64().unwrap() as u8)
@@ -105,7 +94,7 @@ fn a_glass_box_shows_its_transmitted_ray() {
         ],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let hit = &v["samples"][0]["ray"]["hit"];
     assert_eq!(hit["line"], 8, "{hit}");
@@ -132,8 +121,8 @@ fn samples_are_listed_and_bad_pixels_exit_2() {
         ],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    assert_eq!(text(&o.stdout).matches("sample ").count(), 4);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).matches("sample ").count(), 4);
 
     let o = prism(
         &[
@@ -143,12 +132,12 @@ fn samples_are_listed_and_bad_pixels_exit_2() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("outside the 8×8 image"),
+        stderr(&o).contains("outside the 8×8 image"),
         "{}",
-        text(&o.stderr)
+        stderr(&o)
     );
 
     let o = prism(&["explain", "s.ray", "--pixel", "one,two"], dir.path());
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("X,Y"));
+    assert!(stderr(&o).contains("X,Y"));
 }

@@ -6,6 +6,9 @@
 //! any file; no tmpfs without mount rights) say so on standard output and
 //! pass.
 
+mod common;
+
+use common::{prism, prism_cmd, stderr, stdout, temp_dir};
 use std::fs;
 use std::io::Read;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
@@ -13,31 +16,6 @@ use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
-
-fn prism_cmd(args: &[&str], dir: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_prism"));
-    c.args(args).current_dir(dir);
-    c
-}
-
-fn prism(args: &[&str], dir: &Path) -> Output {
-    prism_cmd(args, dir).output().expect("run prism")
-}
-
-fn temp_dir(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new()
-        .prefix(&format!("prism-faults-{name}-"))
-        .tempdir()
-        .expect("create a temporary folder")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// A failure of `prism` that is not a crash: exit 2 and no panic text.
 fn assert_refused(o: &Output) {
