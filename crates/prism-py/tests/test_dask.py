@@ -98,11 +98,13 @@ def test_an_animation_is_the_local_renders(client, tmp_path):
 
 
 def test_scene_errors_come_before_any_task(client):
-    before = len(client.cluster.scheduler.tasks)
+    # By key, not by count: the earlier tests' tasks may still be leaving
+    # the scheduler while this one runs.
+    before = set(client.cluster.scheduler.tasks)
     with pytest.raises(prism.SceneError) as caught:
         prism.dask.render_tiled(client, "#shape_sphere 0 0 0 zero 1\n", files={}, name="bad.ray")
     assert "bad.ray:1:" in str(caught.value)
-    assert len(client.cluster.scheduler.tasks) == before
+    assert set(client.cluster.scheduler.tasks) <= before
 
 
 def test_a_worker_killed_mid_job_costs_only_its_tasks(tmp_path):
