@@ -45,6 +45,21 @@ pub trait FileSource: Send + Sync {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DiskFiles;
 
+/// Whether `kind` is a named pipe; only Unix has them (the library also
+/// builds for WebAssembly, where nothing is read from disk).
+fn is_fifo(kind: &std::fs::FileType) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        kind.is_fifo()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = kind;
+        false
+    }
+}
+
 impl FileSource for DiskFiles {
     fn is_file(&self, path: &Path) -> bool {
         path.is_file()
@@ -53,7 +68,6 @@ impl FileSource for DiskFiles {
     /// Regular files and pipes (`<(command)`, a FIFO) have a size; a
     /// device (`/dev/zero`, which never ends) or a socket is refused.
     fn size(&self, path: &Path) -> io::Result<u64> {
-        use std::os::unix::fs::FileTypeExt;
         let meta = std::fs::metadata(path)?;
         let kind = meta.file_type();
         if kind.is_dir() {
@@ -62,7 +76,7 @@ impl FileSource for DiskFiles {
                 "is a directory, not a file",
             ));
         }
-        if !(kind.is_file() || kind.is_fifo()) {
+        if !(kind.is_file() || is_fifo(&kind)) {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 "is a device or a socket, not a file",
