@@ -70,25 +70,21 @@ pub fn fit(a: &[u8], b: &[u8], tolerance: u8) -> Fit {
 }
 
 impl Suspects {
-    /// Renders the reference of `input` with `settings`, its object ids,
-    /// its terms, and each changed render. Costs about a dozen renders.
+    /// Renders the reference of `input` with `settings` (and its object
+    /// ids, in the same render), then each changed render: about twenty.
     pub fn new(input: &SceneInput, settings: &RenderSettings) -> Result<Suspects, Error> {
         let control = Control::default();
-        let reference = Prepared::new(input, settings)?;
-        let image = reference.render(&control)?.image;
-        let (width, height) = (image.width, image.height);
-        let with_aov = |aov| RenderSettings {
-            aov: Some(aov),
+        let with_ids = RenderSettings {
+            aov: Some(Aov::Id),
             ..settings.clone()
         };
-        let ids = Prepared::new(input, &with_aov(Aov::Id))?
-            .render(&control)?
-            .aov
-            .map(|(_, f)| f)
-            .ok_or(Error::Render {
-                message: "the renderer returned no object ids".into(),
-                notes: Vec::new(),
-            })?;
+        let reference = Prepared::new(input, &with_ids)?;
+        let rendered = reference.render(&control)?;
+        let (width, height) = (rendered.image.width, rendered.image.height);
+        let ids = rendered.aov.map(|(_, f)| f).ok_or(Error::Render {
+            message: "the renderer returned no object ids".into(),
+            notes: Vec::new(),
+        })?;
         let objects: Vec<Option<u32>> = (ids.pixels.iter())
             .map(|c| (c.x >= 0.0).then_some(c.x as u32))
             .collect();
@@ -97,7 +93,12 @@ impl Suspects {
             .map(|o| reference.object_source(o).to_string())
             .collect();
 
-        let reference_rgb8 = image.to_rgb8();
+        let reference_rgb8 = rendered.rgb8;
+        // Loaded once; each changed render builds its own world from a copy.
+        let scene = load(input, settings)?;
+        let render = |scene: Scene, s: &RenderSettings| -> Result<Vec<u8>, Error> {
+            Ok(Prepared::from_scene(scene, s)?.render(&control)?.rgb8)
+        };
         let mut suspects = Vec::new();
         for (term, name) in [
             (Term::Emissive, "emissive"),
@@ -112,7 +113,7 @@ impl Suspects {
                     term_change: Some(TermChange { term, factor }),
                     ..settings.clone()
                 };
-                let rgb8 = Prepared::new(input, &s)?.render(&control)?.rgb8;
+                let rgb8 = render(scene.clone(), &s)?;
                 // A term the scene does not have changes nothing.
                 if rgb8 == reference_rgb8 {
                     break;
@@ -123,11 +124,7 @@ impl Suspects {
                 });
             }
         }
-        // Shadows, recursion depth and the index: whole renders changed.
-        let scene = load(input, settings)?;
-        let render = |scene: Scene, s: &RenderSettings| -> Result<Vec<u8>, Error> {
-            Ok(Prepared::from_scene(scene, s)?.render(&control)?.rgb8)
-        };
+        // Shadows, recursion depth and the index.
         if settings.shadows {
             let s = RenderSettings {
                 shadows: false,

@@ -14,7 +14,7 @@ use super::shading::SurfaceColors;
 use super::stats::RayStats;
 use crate::error::Error;
 use crate::geometry::{Ray, SurfaceHit, World};
-use crate::scene::{Color, Scene};
+use crate::scene::{Color, Material, Scene};
 use glam::{Vec2, Vec3};
 
 /// The explanation of one pixel.
@@ -115,21 +115,20 @@ pub enum Child {
 }
 
 /// Builds the tree from the recursion's events.
-#[derive(Default)]
-struct Recorder {
+struct Recorder<'a> {
     open: Vec<RayNode>,
     root: Option<RayNode>,
-    /// The material lookup the hits need (index → name, ior).
-    materials: Vec<(String, f32)>,
+    /// The scene's materials, for the hits' names and indices.
+    materials: &'a [Material],
 }
 
-impl Recorder {
+impl Recorder<'_> {
     fn top_hit(&mut self) -> Option<&mut HitNode> {
         self.open.last_mut().and_then(|r| r.hit.as_deref_mut())
     }
 }
 
-impl Observer for Recorder {
+impl Observer for Recorder<'_> {
     const ACTIVE: bool = true;
     const OCCLUDERS: bool = true;
 
@@ -149,8 +148,7 @@ impl Observer for Recorder {
         let (name, ior) = self
             .materials
             .get(hit.material as usize)
-            .cloned()
-            .unwrap_or_default();
+            .map_or((String::new(), 0.0), |m| (m.name.clone(), m.ior));
         let Some(ray) = self.open.last_mut() else {
             return;
         };
@@ -235,9 +233,6 @@ pub(crate) fn explain_pixel(
         .unwrap_or_else(|| mesh_view::auto_camera(world.bounds(), width as f64 / height as f64));
     let rays = CameraRays::new(&camera, width, height).map_err(Error::from_render)?;
     let tracer = Whitted::new(scene, world, options);
-    let materials: Vec<(String, f32)> = (scene.materials.iter())
-        .map(|m| (m.name.clone(), m.ior))
-        .collect();
     let mut rng = Rng::for_pixel(x, y);
     let mut stats = RayStats::default();
     let mut occluders = Occluders::default();
@@ -248,8 +243,9 @@ pub(crate) fn explain_pixel(
         let ray = rays.ray(x, y, offset);
         let hit = world.intersect(&ray, f32::INFINITY);
         let mut recorder = Recorder {
-            materials: materials.clone(),
-            ..Recorder::default()
+            open: Vec::new(),
+            root: None,
+            materials: &scene.materials,
         };
         let mut st = PixelState {
             rng: &mut rng,
