@@ -868,6 +868,9 @@ impl World {
     /// crossing it meets, or earlier only once the transparent ones take
     /// the product below `cutoff`, which `least_transmittance` (with a
     /// margin far above the rounding of the products) rules out.
+    // Kept out of line: inlined into the renderer's shadow loop, it made
+    // that loop too large for the shading around it to be inlined.
+    #[inline(never)]
     fn transmittance_of(&self, q: &Query, cutoff: f32, occluder: &mut u32) -> Color {
         if (cutoff as f64) < self.least_transmittance * (1.0 - 1e-3) && self.blocks(*occluder, q) {
             return Color::ZERO;

@@ -361,6 +361,9 @@ impl<'a> Whitted<'a> {
 
     /// `S_L` (SPEC 4): the transmittance from the hit to the light, averaged
     /// over the light's shadow rays; 1 without shadows.
+    // Inlined into the light loop, as before the observer came in: out of
+    // line, its arguments and the light's data went through memory.
+    #[inline(always)]
     fn shadow(
         &self,
         slot: Option<usize>,

@@ -99,6 +99,7 @@ impl Emitter {
     }
 
     /// Direction, distance and strength of this light at `p`.
+    #[inline(always)]
     pub fn incidence(&self, p: Vec3) -> Incidence {
         match self.shape {
             EmitterShape::Directional { toward } => Incidence {
@@ -164,6 +165,7 @@ impl Emitter {
     }
 }
 
+#[inline(always)]
 fn positional(position: DVec3, p: Vec3, a: Attenuation, spot: f32) -> Incidence {
     let to_light = position - p.as_dvec3();
     let dist = to_light.length();

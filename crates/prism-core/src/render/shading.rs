@@ -63,6 +63,9 @@ impl LightTerms {
 }
 
 /// The parts of [`light_response`], separately.
+// Inlined into the shading loop: out of line, its four colours went
+// through memory on every light of every hit.
+#[inline(always)]
 pub fn light_terms(
     s: &SurfaceColors,
     n: Vec3,
