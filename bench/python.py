@@ -47,6 +47,9 @@ def overhead(calls, **opts):
         lib = s["load_seconds"] + s["build_seconds"] + s["render_seconds"]
         ratios.append(wall / lib)
         extra.append(wall - lib)
+        # Freed here, outside the timed call: otherwise the next call's
+        # wall would include returning this frame's arrays to the system.
+        del img
     return statistics.median(ratios), statistics.median(extra)
 
 

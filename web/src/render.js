@@ -5,6 +5,18 @@
 
 const TILE = 32;
 
+// The module compiled once, on the page, while the workers start: each
+// worker instantiates the compiled module it is sent instead of fetching
+// and compiling its own copy (the browser shares one compiled module among
+// them). `null` when it cannot be compiled here; the workers then load it
+// themselves, and report any failure as a render error.
+function compileModule() {
+  const url = new URL('pkg/prism_web_bg.wasm', document.baseURI);
+  return WebAssembly.compileStreaming(fetch(url))
+    .catch(() => fetch(url).then((r) => r.arrayBuffer()).then((b) => WebAssembly.compile(b)))
+    .catch(() => null);
+}
+
 export function workerCount() {
   return Math.max(1, Math.min(navigator.hardwareConcurrency || 2, 16));
 }
@@ -12,6 +24,10 @@ export function workerCount() {
 export class RenderPool {
   constructor(count) {
     this.workers = Array.from({ length: count }, () => new Worker('worker.js', { type: 'module' }));
+    // Messages to a worker arrive in order: the module before any scene.
+    this.ready = compileModule().then((module) => {
+      if (module) for (const w of this.workers) w.postMessage({ type: 'module', module });
+    });
     this.generation = 0;
     this.current = null;
     for (const w of this.workers) w.onmessage = (e) => this.current?.receive(w, e.data);
@@ -42,9 +58,12 @@ class Frame {
     this.rays = [0, 0, 0, 0];
     this.started = performance.now();
     const files = [...job.files];
-    for (const w of pool.workers) {
-      w.postMessage({ type: 'load', gen, name: job.name, text: job.text, files, options: job.options });
-    }
+    pool.ready.then(() => {
+      if (this.over) return;
+      for (const w of pool.workers) {
+        w.postMessage({ type: 'load', gen, name: job.name, text: job.text, files, options: job.options });
+      }
+    });
   }
 
   receive(worker, m) {

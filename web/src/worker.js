@@ -3,7 +3,9 @@
 // can stop a render between tiles and share them among workers.
 import init, { Files, Scene, aovPicture } from './pkg/prism_web.js';
 
-const ready = init();
+// The instantiation: of the compiled module the page sends first, or, for
+// a worker started without one (bench.mjs), of the module it fetches.
+let ready = null;
 let scene = null;
 let generation = -1;
 
@@ -63,8 +65,13 @@ function aov(m) {
 }
 
 self.onmessage = async (e) => {
-  await ready;
   const m = e.data;
+  if (m.type === 'module') {
+    ready = init({ module_or_path: m.module });
+    return;
+  }
+  ready ??= init();
+  await ready;
   if (m.type === 'load') load(m);
   else if (m.type === 'tile') tile(m);
   else if (m.type === 'aov') aov(m);

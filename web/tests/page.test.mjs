@@ -152,3 +152,12 @@ test('Stop ends a long render before it finishes', async () => {
   });
   assert.equal(await waitForEnd(page, 30_000), 'done');
 });
+
+test('the module is fetched and compiled once for all the workers', async () => {
+  page = await newPage(browser);
+  const fetched = [];
+  page.on('request', (r) => { if (r.url().endsWith('.wasm')) fetched.push(r.url()); });
+  await page.goto(`${browser.server.url}#width=64&height=48`);
+  assert.equal(await waitForEnd(page), 'done');
+  assert.deepEqual(fetched.map((u) => u.split('/').pop()), ['prism_web_bg.wasm']);
+});
