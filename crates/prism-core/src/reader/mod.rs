@@ -19,6 +19,7 @@ mod ray_d;
 #[cfg(test)]
 mod test_read;
 mod texture_file;
+mod toolkit;
 
 pub(crate) use detect::{detect_with_hint, Detected};
 pub use files::{DiskFiles, FileSource, MemoryFiles};

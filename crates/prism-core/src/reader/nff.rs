@@ -5,7 +5,7 @@
 //! three, and both must work.
 
 use super::lexer::{parse_number, Comments, Lexer, Token};
-use super::obj::triangle_is_degenerate;
+use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{

@@ -7,6 +7,7 @@
 
 mod locate;
 
+use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{Color, FileRole, LoadedFile, Material, MaterialId, Mesh, Node, Tri};
@@ -31,12 +32,6 @@ pub(super) fn default_mesh_material() -> Material {
         ior: 1.0,
         texture: None,
     }
-}
-
-/// Zero-area (or non-finite) triangles are dropped by every mesh reader.
-pub(super) fn triangle_is_degenerate(a: Vec3, b: Vec3, c: Vec3) -> bool {
-    let n = (b.as_dvec3() - a.as_dvec3()).cross(c.as_dvec3() - a.as_dvec3());
-    n == glam::DVec3::ZERO || !n.is_finite()
 }
 
 /// A `mtllib` tobj asked for, and what became of it.

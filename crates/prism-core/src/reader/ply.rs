@@ -11,7 +11,8 @@
 mod data;
 mod header;
 
-use super::obj::{default_mesh_material, triangle_is_degenerate};
+use super::obj::default_mesh_material;
+use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{Mesh, Node, Tri};

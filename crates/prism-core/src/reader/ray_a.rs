@@ -24,6 +24,7 @@
 //! The helpers marked `pub(super)` are shared with dialect b (`ray_b.rs`).
 
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
+use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -487,9 +488,8 @@ impl FileMesh {
         material: MaterialId,
         span: Span,
     ) -> Option<Tri> {
-        let p = |i: u32| self.mesh.positions[i as usize].as_dvec3();
-        let (a, b, c) = (p(v[0]), p(v[1]), p(v[2]));
-        if (b - a).cross(c - a) == DVec3::ZERO {
+        let [a, b, c] = v.map(|i| self.mesh.positions[i as usize]);
+        if triangle_is_degenerate(a, b, c) {
             self.degenerate += 1;
             self.first_degenerate.get_or_insert(span);
             return None;

@@ -11,6 +11,7 @@
 //! call stack.
 
 use super::lexer::{Comments, Lexer, Token};
+use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -915,7 +916,9 @@ impl<'a> Reader<'a> {
             *slot = self.vertex_index()?;
         }
         let mesh = self.mesh_id();
-        if is_degenerate(&self.ctx.scene.meshes[mesh as usize], v) {
+        let positions = &self.ctx.scene.meshes[mesh as usize].positions;
+        let [a, b, c] = v.map(|i| positions[i as usize]);
+        if triangle_is_degenerate(a, b, c) {
             self.degenerate_triangles.add(tok.span);
             return Ok(());
         }
@@ -1095,11 +1098,6 @@ impl FrameKind {
             children: Vec::new(),
         }
     }
-}
-
-fn is_degenerate(mesh: &Mesh, v: [u32; 3]) -> bool {
-    let [a, b, c] = v.map(|i| mesh.positions[i as usize].as_dvec3());
-    (b - a).cross(c - a) == DVec3::ZERO
 }
 
 /// Why a camera cannot produce an image (SPEC 1), if it cannot.

@@ -36,6 +36,7 @@
 //! call stack; macro copies are capped at [`MAX_MACRO_NODES`] nodes.
 
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
+use super::toolkit::degenerate::zero_area_in_f32;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -1541,7 +1542,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 );
             }
         }
-        if (p[1] - p[0]).cross(p[2] - p[0]) == Vec3::ZERO {
+        if zero_area_in_f32(p[0], p[1], p[2]) {
             let (n, _) = self.degenerate.get_or_insert((0, span));
             *n += 1;
             return Ok(None);

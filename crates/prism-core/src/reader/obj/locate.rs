@@ -3,9 +3,9 @@
 //! only when something needs a position (an error, a warning), never on the
 //! normal path.
 
-use super::triangle_is_degenerate;
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::reader::lexer::number_problem;
+use crate::reader::toolkit::degenerate::triangle_is_degenerate;
 use glam::Vec3;
 
 /// Lines with their start offsets, without the `\n` / `\r\n`.

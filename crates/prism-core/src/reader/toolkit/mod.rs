@@ -1,0 +1,5 @@
+//! What the readers' grammars stand on and would otherwise each carry a
+//! copy of. Nothing here knows a dialect: where dialects differ (a
+//! message's wording, a precision), the reader passes its choice in.
+
+pub(crate) mod degenerate;
