@@ -4,6 +4,7 @@
 //!
 //! One module per format; each exposes `read(ctx, file, role) -> Part`.
 
+mod builder;
 mod detect;
 mod expansion;
 mod files;

@@ -7,6 +7,7 @@
 
 mod locate;
 
+use super::builder::mesh_material::default_mesh_material;
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
@@ -17,22 +18,6 @@ use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-/// The material of mesh files without (usable) materials: grey diffuse,
-/// `Ka = 0.2·Kd`, no specular, `N = 1`.
-pub(super) fn default_mesh_material() -> Material {
-    Material {
-        name: "default".into(),
-        emissive: Color::ZERO,
-        ambient: Color::splat(0.16),
-        diffuse: Color::splat(0.8),
-        specular: Color::ZERO,
-        shininess: 1.0,
-        transmission: Color::ZERO,
-        ior: 1.0,
-        texture: None,
-    }
-}
 
 /// A `mtllib` tobj asked for, and what became of it.
 struct Library {

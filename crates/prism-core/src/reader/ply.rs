@@ -11,7 +11,7 @@
 mod data;
 mod header;
 
-use super::obj::default_mesh_material;
+use super::builder::mesh_material::default_mesh_material;
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};

@@ -1,0 +1,5 @@
+//! Scene-building pieces the readers share once a directive's arguments
+//! are read: where vertices and triangles accumulate before they become
+//! scene meshes and nodes. Grammar and messages stay in the readers.
+
+pub(crate) mod mesh_material;
