@@ -6,6 +6,7 @@
 
 use super::lexer::{parse_number, Comments, Lexer, Token};
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -127,8 +128,7 @@ impl<'a> NffReader<'a> {
     }
 
     fn color(&mut self, what: &str) -> Result<Color, Diagnostic> {
-        let [r, g, b] = self.lex.numbers::<3>(what)?;
-        Ok(Color::new(r as f32, g as f32, b as f32))
+        read_colour(&mut self.lex, what)
     }
 
     /// `v` then `from`, `at`, `up`, `angle`, `hither`, `resolution`.

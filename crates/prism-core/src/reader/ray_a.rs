@@ -23,8 +23,10 @@
 //!
 //! The helpers marked `pub(super)` are shared with dialect b (`ray_b.rs`).
 
-use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
+use super::lexer::{parse_number, Comments, Lexer, Token};
+use super::toolkit::args::Args;
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::values::{rgb, vec3};
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -133,156 +135,6 @@ struct Count {
     /// The declared number and the span of its `#X_num n`.
     declared: Option<(usize, Span)>,
     defined: usize,
-}
-
-/// Reads the arguments of one directive, naming the argument that is
-/// missing or malformed from the directive's layout.
-pub(super) struct Args<'t> {
-    tok: Token<'t>,
-    layout: &'static str,
-    index: usize,
-    last: Span,
-}
-
-impl<'t> Args<'t> {
-    pub(super) fn new(tok: Token<'t>, layout: &'static str) -> Args<'t> {
-        Args {
-            tok,
-            layout,
-            index: 0,
-            last: tok.span,
-        }
-    }
-
-    /// Span of the last argument read.
-    pub(super) fn last_span(&self) -> Span {
-        self.last
-    }
-
-    /// From the directive to the last argument read.
-    pub(super) fn whole_span(&self) -> Span {
-        Span {
-            end: self.last.end,
-            ..self.tok.span
-        }
-    }
-
-    fn arg_name(&self) -> &'static str {
-        self.layout
-            .split_ascii_whitespace()
-            .nth(self.index)
-            .unwrap_or("its next argument")
-    }
-
-    fn layout_note(&self) -> String {
-        format!("`{}` takes: {}", self.tok.text, self.layout)
-    }
-
-    fn token(&mut self, lex: &mut Lexer<'t>, kind: &str) -> Result<Token<'t>, Diagnostic> {
-        lex.next().ok_or_else(|| {
-            Diagnostic::error(
-                self.tok.span,
-                format!(
-                    "the file ends inside `{}`: expected {kind} for `{}`",
-                    self.tok.text,
-                    self.arg_name()
-                ),
-            )
-            .with_note(self.layout_note())
-        })
-    }
-
-    fn wrong(&self, t: Token<'t>, kind: &str) -> Diagnostic {
-        Diagnostic::error(
-            t.span,
-            format!(
-                "`{}` expects {kind} for `{}`, found `{}`",
-                self.tok.text,
-                self.arg_name(),
-                t.text
-            ),
-        )
-        .with_note(self.layout_note())
-    }
-
-    fn accept(&mut self, t: Token<'t>) {
-        self.index += 1;
-        self.last = t.span;
-    }
-
-    pub(super) fn number(&mut self, lex: &mut Lexer<'t>) -> Result<f64, Diagnostic> {
-        let t = self.token(lex, "a number")?;
-        match parse_number(t.text) {
-            Some(v) => {
-                self.accept(t);
-                Ok(v)
-            }
-            None => Err(match number_problem(t.text) {
-                Some(problem) => Diagnostic::error(
-                    t.span,
-                    format!(
-                        "`{}` expects a number for `{}`: {problem}",
-                        self.tok.text,
-                        self.arg_name()
-                    ),
-                )
-                .with_note(self.layout_note()),
-                None => self.wrong(t, "a number"),
-            }),
-        }
-    }
-
-    pub(super) fn numbers<const N: usize>(
-        &mut self,
-        lex: &mut Lexer<'t>,
-    ) -> Result<[f64; N], Diagnostic> {
-        let mut out = [0.0; N];
-        for v in &mut out {
-            *v = self.number(lex)?;
-        }
-        Ok(out)
-    }
-
-    pub(super) fn integer(&mut self, lex: &mut Lexer<'t>) -> Result<i64, Diagnostic> {
-        let t = self.token(lex, "an integer")?;
-        match t.text.parse::<i64>() {
-            Ok(v) => {
-                self.accept(t);
-                Ok(v)
-            }
-            Err(_) => Err(self.wrong(t, "an integer")),
-        }
-    }
-
-    /// The next argument if it is an integer; otherwise it stays unread.
-    fn integer_if_any(&mut self, lex: &mut Lexer<'t>) -> Option<i64> {
-        let t = lex.peek()?;
-        let v = t.text.parse::<i64>().ok()?;
-        lex.next();
-        self.accept(t);
-        Some(v)
-    }
-
-    /// Any token (a file or parameter name).
-    pub(super) fn word(&mut self, lex: &mut Lexer<'t>) -> Result<Token<'t>, Diagnostic> {
-        let t = self.token(lex, "a name")?;
-        self.accept(t);
-        Ok(t)
-    }
-}
-
-fn rgb(v: &[f64]) -> Color {
-    match v {
-        [r, g, b, ..] => Color::new(*r as f32, *g as f32, *b as f32),
-        _ => Color::ZERO,
-    }
-}
-
-fn vec3(v: &[f64]) -> DVec3 {
-    match v {
-        [x, y, z, ..] => DVec3::new(*x, *y, *z),
-        _ => DVec3::ZERO,
-    }
 }
 
 /// A camera as SPEC section 1 needs it; `half_angle` already in radians.
@@ -1057,8 +909,8 @@ impl<'t, 'c> Reader<'t, 'c> {
 
     /// `!name!` after the texture index; `!!` for no name.
     fn material_name(&mut self, tok: Token<'t>) -> Result<String, Diagnostic> {
-        let mut args = Args::new(tok, self.dialect.material_layout());
-        args.index = self.dialect.material_numbers() + 1;
+        let mut args = Args::new(tok, self.dialect.material_layout())
+            .starting_at(self.dialect.material_numbers() + 1);
         let t = args.word(&mut self.lex)?;
         let Some(inner) = t.text.strip_prefix('!') else {
             return Err(Diagnostic::error(

@@ -11,8 +11,10 @@
 
 use super::lexer::{Comments, Lexer, Token};
 use super::ray_a::{
-    camera, locate, read_light, Args, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
+    camera, locate, read_light, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
 };
+use super::toolkit::args::Args;
+use super::toolkit::values::rgb;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{Color, Material, MaterialId, Node, Shape, TextureId, Tri};
@@ -245,14 +247,13 @@ impl<'t> Reader<'t, '_> {
         let texture = args.integer(&mut self.lex)?;
         let texture_at = args.last_span();
         let name = args.word(&mut self.lex)?;
-        let rgb = |i: usize| Color::new(v[i] as f32, v[i + 1] as f32, v[i + 2] as f32);
         let texture = self.texture_ref(texture, texture_at);
         let material = Material {
             name: name.text.to_string(),
-            ambient: rgb(0),
-            diffuse: rgb(3),
-            specular: rgb(6),
-            emissive: rgb(9),
+            ambient: rgb(&v),
+            diffuse: rgb(&v[3..]),
+            specular: rgb(&v[6..]),
+            emissive: rgb(&v[9..]),
             // R3Brdf takes ks as the Phong exponent and kt as transmission.
             shininess: v[12] as f32,
             transmission: Color::splat(v[13] as f32),

@@ -12,6 +12,7 @@
 
 use super::lexer::{Comments, Lexer, Token};
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -347,8 +348,7 @@ impl<'a> Reader<'a> {
     }
 
     fn color(&mut self, what: &str) -> Result<Color, Diagnostic> {
-        let c = self.lex.vec3(&format!("{what} (3 numbers)"))?;
-        Ok(c.as_vec3())
+        read_colour(&mut self.lex, &format!("{what} (3 numbers)"))
     }
 
     fn attenuation(&mut self) -> Result<Attenuation, Diagnostic> {

@@ -2,4 +2,6 @@
 //! copy of. Nothing here knows a dialect: where dialects differ (a
 //! message's wording, a precision), the reader passes its choice in.
 
+pub(crate) mod args;
 pub(crate) mod degenerate;
+pub(crate) mod values;
