@@ -14,6 +14,7 @@ mod nff;
 mod obj;
 mod ply;
 mod ray_a;
+mod ray_ab;
 mod ray_b;
 mod ray_c;
 mod ray_d;

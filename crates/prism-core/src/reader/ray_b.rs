@@ -10,7 +10,7 @@
 //! * out-of-range material or vertex indices, unchecked by R3, are errors.
 
 use super::lexer::{Comments, Lexer, Token};
-use super::ray_a::{
+use super::ray_ab::{
     camera, locate, read_light, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
 };
 use super::toolkit::args::Args;
