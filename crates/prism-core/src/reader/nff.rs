@@ -6,6 +6,7 @@
 
 use super::lexer::{parse_number, Comments, Lexer, Token};
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::tally::Tally;
 use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
@@ -33,7 +34,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         // An included file's viewpoint is ignored, so it need not have one.
         warned_object_before_viewpoint: role == Role::Include,
         warned_light_after_object: false,
-        degenerate: None,
+        degenerate: Tally::default(),
     };
     reader.read_all(ctx)?;
     Ok(reader.finish(ctx))
@@ -98,8 +99,8 @@ struct NffReader<'a> {
     seen_object: bool,
     warned_object_before_viewpoint: bool,
     warned_light_after_object: bool,
-    /// Dropped zero-area polygons: count and the first one's span.
-    degenerate: Option<(usize, Span)>,
+    /// Dropped zero-area polygons.
+    degenerate: Tally,
 }
 
 impl<'a> NffReader<'a> {
@@ -401,8 +402,7 @@ impl<'a> NffReader<'a> {
     }
 
     fn count_degenerate(&mut self, span: Span) {
-        let d = self.degenerate.get_or_insert((0, span));
-        d.0 += 1;
+        self.degenerate.add(span);
     }
 
     fn push_triangle(
@@ -470,7 +470,7 @@ impl<'a> NffReader<'a> {
 
     fn finish(mut self, ctx: &mut LoadContext) -> Part {
         self.close_run();
-        if let Some((count, span)) = self.degenerate {
+        if let Some((count, span)) = self.degenerate.report() {
             ctx.warn(
                 span,
                 format!("dropped {count} degenerate (zero-area) polygon(s); this is the first"),

@@ -7,6 +7,7 @@
 use super::lexer::{Lexer, Token};
 use super::toolkit::args::Args;
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::tally::Tally;
 use super::toolkit::values::{rgb, vec3};
 use super::{LoadContext, Part};
 use crate::diagnostics::{Diagnostic, FileId, Span};
@@ -174,8 +175,7 @@ pub(super) fn locate<'n>(
 pub(super) struct FileMesh {
     id: Option<MeshId>,
     mesh: Mesh,
-    degenerate: usize,
-    first_degenerate: Option<Span>,
+    degenerate: Tally,
 }
 
 impl FileMesh {
@@ -228,8 +228,7 @@ impl FileMesh {
     ) -> Option<Tri> {
         let [a, b, c] = v.map(|i| self.mesh.positions[i as usize]);
         if triangle_is_degenerate(a, b, c) {
-            self.degenerate += 1;
-            self.first_degenerate.get_or_insert(span);
+            self.degenerate.add(span);
             return None;
         }
         Some(Tri { v, material })
@@ -238,8 +237,7 @@ impl FileMesh {
     /// Stores the pool in the scene (normals dropped when all are zero) and
     /// reports the degenerate triangles.
     pub(super) fn finish(self, ctx: &mut LoadContext) {
-        if let Some(span) = self.first_degenerate {
-            let n = self.degenerate;
+        if let Some((n, span)) = self.degenerate.report() {
             let what = if n == 1 {
                 "1 degenerate (zero-area) triangle dropped".to_string()
             } else {

@@ -12,6 +12,7 @@
 
 use super::lexer::{Comments, Lexer, Token};
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::tally::Tally;
 use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
@@ -107,20 +108,6 @@ enum ListKind {
     Group,
     Triangles,
     Csg(CsgOp),
-}
-
-/// Counts a per-file condition reported once, at its first occurrence.
-#[derive(Default)]
-struct Tally {
-    count: usize,
-    first: Option<Span>,
-}
-
-impl Tally {
-    fn add(&mut self, span: Span) {
-        self.count += 1;
-        self.first.get_or_insert(span);
-    }
 }
 
 struct PendingTexture {
@@ -1058,8 +1045,7 @@ impl<'a> Reader<'a> {
     }
 
     fn report_tallies(&mut self) {
-        if let Some(span) = self.degenerate_triangles.first {
-            let n = self.degenerate_triangles.count;
+        if let Some((n, span)) = self.degenerate_triangles.report() {
             self.ctx.warn(
                 span,
                 format!(
@@ -1068,8 +1054,7 @@ impl<'a> Reader<'a> {
                 ),
             );
         }
-        if let Some(span) = self.zero_normals.first {
-            let n = self.zero_normals.count;
+        if let Some((n, span)) = self.zero_normals.report() {
             self.ctx.warn(
                 span,
                 format!(
@@ -1078,8 +1063,7 @@ impl<'a> Reader<'a> {
                 ),
             );
         }
-        if let Some(span) = self.ignored_lights.first {
-            let n = self.ignored_lights.count;
+        if let Some((n, span)) = self.ignored_lights.report() {
             self.ctx.warn(
                 span,
                 format!(

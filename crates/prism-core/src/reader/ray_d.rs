@@ -37,6 +37,7 @@
 
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
 use super::toolkit::degenerate::zero_area_in_f32;
+use super::toolkit::tally::Tally;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
@@ -577,7 +578,7 @@ struct Reader<'t, 'c> {
     macros: HashMap<&'t str, MacroDef<'t>>,
     macro_nodes: usize,
     mesh: Option<(MeshId, Mesh)>,
-    degenerate: Option<(usize, Span)>,
+    degenerate: Tally,
     warned_bump: bool,
     warned_perlin: bool,
     camera_span: Option<Span>,
@@ -615,7 +616,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             macros: HashMap::new(),
             macro_nodes: 0,
             mesh: None,
-            degenerate: None,
+            degenerate: Tally::default(),
             warned_bump: false,
             warned_perlin: false,
             camera_span: None,
@@ -1543,8 +1544,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
         }
         if zero_area_in_f32(p[0], p[1], p[2]) {
-            let (n, _) = self.degenerate.get_or_insert((0, span));
-            *n += 1;
+            self.degenerate.add(span);
             return Ok(None);
         }
         let (_, mesh) = self.mesh_mut();
@@ -1578,7 +1578,7 @@ impl<'t, 'c> Reader<'t, 'c> {
 
     /// Stores the vertex pool and reports the dropped triangles.
     fn finish_mesh(&mut self) {
-        if let Some((n, span)) = self.degenerate {
+        if let Some((n, span)) = self.degenerate.report() {
             self.ctx.warn(
                 span,
                 format!(

@@ -4,4 +4,5 @@
 
 pub(crate) mod args;
 pub(crate) mod degenerate;
+pub(crate) mod tally;
 pub(crate) mod values;
