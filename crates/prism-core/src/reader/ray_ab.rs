@@ -4,6 +4,7 @@
 //! of file names. Each dialect's reader keeps its own grammar and calls
 //! these for the directives the three spell alike (docs/formats.md 3-5).
 
+use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Lexer, Token};
 use super::toolkit::args::Args;
 use super::toolkit::degenerate::triangle_is_degenerate;
@@ -11,8 +12,8 @@ use super::toolkit::tally::Tally;
 use super::toolkit::values::{rgb, vec3};
 use super::{LoadContext, Part};
 use crate::diagnostics::{Diagnostic, FileId, Span};
-use crate::scene::{Attenuation, Camera, Light, LightKind, MaterialId, Mesh, MeshId, Tri};
-use glam::{DVec3, Vec2, Vec3};
+use crate::scene::{Attenuation, Camera, Light, LightKind, MaterialId, MeshId, Tri};
+use glam::{DVec3, Vec2};
 use std::borrow::Cow;
 use std::path::Path;
 
@@ -173,24 +174,21 @@ pub(super) fn locate<'n>(
 /// The vertex pool of one file and the triangles dropped as degenerate.
 #[derive(Default)]
 pub(super) struct FileMesh {
-    id: Option<MeshId>,
-    mesh: Mesh,
+    pool: VertexPool,
     degenerate: Tally,
 }
 
 impl FileMesh {
     pub(super) fn len(&self) -> usize {
-        self.mesh.positions.len()
+        self.pool.len()
     }
 
     pub(super) fn id(&self) -> Option<MeshId> {
-        self.id
+        self.pool.id()
     }
 
     pub(super) fn reserve(&mut self, n: usize) {
-        self.mesh.positions.reserve(n);
-        self.mesh.normals.reserve(n);
-        self.mesh.uvs.reserve(n);
+        self.pool.reserve(n);
     }
 
     /// Adds `#vertex px py pz nx ny nz ts tt`. A zero normal stays zero (the
@@ -208,13 +206,13 @@ impl FileMesh {
                 "vertex position too large: prism stores vertices as 32-bit floats (at most ~3.4e38)",
             ));
         }
-        if self.id.is_none() {
-            self.id = Some(ctx.scene.add_mesh(Mesh::default()));
-        }
         let normal = vec3(&v[3..]).try_normalize().unwrap_or(DVec3::ZERO);
-        self.mesh.positions.push(position.as_vec3());
-        self.mesh.normals.push(normal.as_vec3());
-        self.mesh.uvs.push(Vec2::new(v[6] as f32, v[7] as f32));
+        self.pool.push(
+            ctx,
+            position.as_vec3(),
+            normal.as_vec3(),
+            Vec2::new(v[6] as f32, v[7] as f32),
+        );
         Ok(())
     }
 
@@ -226,7 +224,7 @@ impl FileMesh {
         material: MaterialId,
         span: Span,
     ) -> Option<Tri> {
-        let [a, b, c] = v.map(|i| self.mesh.positions[i as usize]);
+        let [a, b, c] = v.map(|i| self.pool.positions()[i as usize]);
         if triangle_is_degenerate(a, b, c) {
             self.degenerate.add(span);
             return None;
@@ -245,16 +243,6 @@ impl FileMesh {
             };
             ctx.warn(span, what);
         }
-        let Some(id) = self.id else { return };
-        let mut mesh = self.mesh;
-        if mesh.normals.iter().all(|n| *n == Vec3::ZERO) {
-            mesh.normals = Vec::new();
-        }
-        mesh.positions.shrink_to_fit();
-        mesh.normals.shrink_to_fit();
-        mesh.uvs.shrink_to_fit();
-        if let Some(slot) = ctx.scene.meshes.get_mut(id as usize) {
-            *slot = mesh;
-        }
+        self.pool.store(ctx, Capacity::Shrink);
     }
 }

@@ -10,6 +10,7 @@
 //! explicit stack of open constructs, so deep nesting cannot overflow the
 //! call stack.
 
+use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Comments, Lexer, Token};
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::toolkit::tally::Tally;
@@ -17,8 +18,8 @@ use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
-    AnimationId, Attenuation, Camera, Color, CsgOp, Light, LightKind, Material, MaterialId, Mesh,
-    MeshId, Node, Shape, SubsceneId, TextureId, Transform, Tri,
+    AnimationId, Attenuation, Camera, Color, CsgOp, Light, LightKind, Material, MaterialId, Node,
+    Shape, SubsceneId, TextureId, Transform, Tri,
 };
 use glam::{DMat4, DVec3, Vec2, Vec3};
 
@@ -130,7 +131,7 @@ struct Reader<'a> {
     textures: Vec<TextureId>,
     ray_files: Vec<SubsceneId>,
     key_file: Option<AnimationId>,
-    mesh: Option<MeshId>,
+    mesh: VertexPool,
     /// Material texture indices, checked once all textures are known.
     pending_textures: Vec<PendingTexture>,
     stack: Vec<Frame>,
@@ -159,7 +160,7 @@ impl<'a> Reader<'a> {
             textures: Vec::new(),
             ray_files: Vec::new(),
             key_file: None,
-            mesh: None,
+            mesh: VertexPool::default(),
             pending_textures: Vec::new(),
             stack: Vec::new(),
             part: Part::default(),
@@ -442,28 +443,13 @@ impl<'a> Reader<'a> {
         } else {
             normal.normalize().as_vec3()
         };
-        let mesh = self.mesh_id();
-        let mesh = &mut self.ctx.scene.meshes[mesh as usize];
-        mesh.positions.push(position.as_vec3());
-        mesh.normals.push(normal);
-        mesh.uvs.push(Vec2::new(s as f32, t as f32));
+        self.mesh.push(
+            self.ctx,
+            position.as_vec3(),
+            normal,
+            Vec2::new(s as f32, t as f32),
+        );
         Ok(())
-    }
-
-    fn mesh_id(&mut self) -> MeshId {
-        match self.mesh {
-            Some(id) => id,
-            None => {
-                let id = self.ctx.scene.add_mesh(Mesh::default());
-                self.mesh = Some(id);
-                id
-            }
-        }
-    }
-
-    fn vertex_count(&self) -> usize {
-        self.mesh
-            .map_or(0, |m| self.ctx.scene.meshes[m as usize].positions.len())
     }
 
     // ---- shapes -----------------------------------------------------------
@@ -902,9 +888,8 @@ impl<'a> Reader<'a> {
         for slot in &mut v {
             *slot = self.vertex_index()?;
         }
-        let mesh = self.mesh_id();
-        let positions = &self.ctx.scene.meshes[mesh as usize].positions;
-        let [a, b, c] = v.map(|i| positions[i as usize]);
+        let mesh = self.mesh.id_or_reserve(self.ctx);
+        let [a, b, c] = v.map(|i| self.mesh.positions()[i as usize]);
         if triangle_is_degenerate(a, b, c) {
             self.degenerate_triangles.add(tok.span);
             return Ok(());
@@ -972,7 +957,7 @@ impl<'a> Reader<'a> {
 
     fn vertex_index(&mut self) -> Result<u32, Diagnostic> {
         let (i, span) = self.index_token("a vertex index of #shape_triangle")?;
-        let count = self.vertex_count();
+        let count = self.mesh.len();
         match usize::try_from(i) {
             Ok(v) if v < count => Ok(v as u32),
             _ => Err(Diagnostic::error(
@@ -1026,12 +1011,7 @@ impl<'a> Reader<'a> {
     fn finish(mut self) -> Result<Part, Diagnostic> {
         self.resolve_textures()?;
         self.report_tallies();
-        if let Some(mesh) = self.mesh {
-            let mesh = &mut self.ctx.scene.meshes[mesh as usize];
-            if mesh.normals.iter().all(|n| *n == Vec3::ZERO) {
-                mesh.normals = Vec::new();
-            }
-        }
+        std::mem::take(&mut self.mesh).store(self.ctx, Capacity::Keep);
         if let Some((camera, span)) = self.camera {
             if let Some(why) = camera_problem(&camera) {
                 self.ctx.warn(

@@ -35,13 +35,14 @@
 //! [`MAX_NESTING`] deep (macros included), so no input can overflow the
 //! call stack; macro copies are capped at [`MAX_MACRO_NODES`] nodes.
 
+use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
 use super::toolkit::degenerate::zero_area_in_f32;
 use super::toolkit::tally::Tally;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
-    Attenuation, Camera, Color, Light, LightKind, Material, MaterialId, Mesh, MeshId, Node, Shape,
+    Attenuation, Camera, Color, Light, LightKind, Material, MaterialId, MeshId, Node, Shape,
     SubsceneId, Transform, Tri,
 };
 use glam::{DMat4, DVec3, Vec2, Vec3};
@@ -577,7 +578,7 @@ struct Reader<'t, 'c> {
     includes: HashMap<&'t str, (SubsceneId, Span)>,
     macros: HashMap<&'t str, MacroDef<'t>>,
     macro_nodes: usize,
-    mesh: Option<(MeshId, Mesh)>,
+    mesh: VertexPool,
     degenerate: Tally,
     warned_bump: bool,
     warned_perlin: bool,
@@ -615,7 +616,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             includes: HashMap::new(),
             macros: HashMap::new(),
             macro_nodes: 0,
-            mesh: None,
+            mesh: VertexPool::default(),
             degenerate: Tally::default(),
             warned_bump: false,
             warned_perlin: false,
@@ -1030,7 +1031,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
             D::Triangle => {
                 if let Some(tri) = self.triangle()? {
-                    let mesh = self.mesh_id();
+                    let mesh = self.mesh.id_or_reserve(self.ctx);
                     if let Some(frame) = stack.last_mut() {
                         frame.push_triangle(mesh, tri, tok.span);
                     }
@@ -1547,7 +1548,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             self.degenerate.add(span);
             return Ok(None);
         }
-        let (_, mesh) = self.mesh_mut();
+        let (_, mesh) = self.mesh.mesh_mut(self.ctx);
         let first = mesh.positions.len();
         let last = u32::try_from(first + 2).map_err(|_| {
             Diagnostic::error(span, "more than 4 billion triangle vertices in one file")
@@ -1566,16 +1567,6 @@ impl<'t, 'c> Reader<'t, 'c> {
         }))
     }
 
-    fn mesh_mut(&mut self) -> &mut (MeshId, Mesh) {
-        let ctx = &mut *self.ctx;
-        self.mesh
-            .get_or_insert_with(|| (ctx.scene.add_mesh(Mesh::default()), Mesh::default()))
-    }
-
-    fn mesh_id(&mut self) -> MeshId {
-        self.mesh_mut().0
-    }
-
     /// Stores the vertex pool and reports the dropped triangles.
     fn finish_mesh(&mut self) {
         if let Some((n, span)) = self.degenerate.report() {
@@ -1586,11 +1577,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 ),
             );
         }
-        if let Some((id, mesh)) = self.mesh.take() {
-            if let Some(slot) = self.ctx.scene.meshes.get_mut(id as usize) {
-                *slot = mesh;
-            }
-        }
+        std::mem::take(&mut self.mesh).store(self.ctx, Capacity::Keep);
     }
 
     // -- linking ------------------------------------------------------------

@@ -3,3 +3,4 @@
 //! scene meshes and nodes. Grammar and messages stay in the readers.
 
 pub(crate) mod mesh_material;
+pub(crate) mod vertex_pool;
