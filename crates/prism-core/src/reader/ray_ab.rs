@@ -7,6 +7,7 @@
 use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Lexer, Token};
 use super::toolkit::args::Args;
+use super::toolkit::camera::{half_angle_is_valid, up_is_parallel};
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::toolkit::tally::Tally;
 use super::toolkit::values::{rgb, vec3};
@@ -39,13 +40,13 @@ pub(super) fn camera(
             "the camera's view direction is the zero vector",
         ));
     };
-    if t.cross(up).length() <= 1e-6 * up.length() {
+    if up_is_parallel(t, up) {
         return Err(Diagnostic::error(
             args.whole_span(),
             "the camera's up vector is zero or parallel to its view direction",
         ));
     }
-    if !(half_angle > 0.0 && half_angle < std::f64::consts::FRAC_PI_2) {
+    if !half_angle_is_valid(half_angle) {
         return Err(Diagnostic::error(
             args.last_span(),
             format!(

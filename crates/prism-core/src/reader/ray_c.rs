@@ -12,6 +12,7 @@
 
 use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Comments, Lexer, Token};
+use super::toolkit::camera::{half_angle_is_valid, up_is_parallel};
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::toolkit::tally::Tally;
 use super::toolkit::values::read_colour;
@@ -1072,9 +1073,9 @@ fn camera_problem(camera: &Camera) -> Option<&'static str> {
         Some("its view direction is zero")
     } else if up == DVec3::ZERO {
         Some("its up vector is zero")
-    } else if t.normalize().cross(up).length() <= 1e-6 * up.length() {
+    } else if up_is_parallel(t.normalize(), up) {
         Some("its up vector is parallel to the view direction")
-    } else if !(camera.half_angle > 0.0 && camera.half_angle < std::f64::consts::FRAC_PI_2) {
+    } else if !half_angle_is_valid(camera.half_angle) {
         Some("its field of view `ha` is not between 0 and pi radians")
     } else {
         None

@@ -37,6 +37,7 @@
 
 use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
+use super::toolkit::camera::up_is_parallel;
 use super::toolkit::degenerate::zero_area_in_f32;
 use super::toolkit::tally::Tally;
 use super::{LoadContext, Part, Role};
@@ -1817,7 +1818,7 @@ fn check_camera(
             "`#camera`: the view direction is the zero vector",
         ));
     }
-    if direction.normalize().cross(up).length() <= 1e-6 * up.length() {
+    if up_is_parallel(direction.normalize(), up) {
         return Err(Diagnostic::error(
             up_span,
             "`#camera`: the up vector is zero or parallel to the view direction",

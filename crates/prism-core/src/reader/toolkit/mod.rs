@@ -3,6 +3,7 @@
 //! message's wording, a precision), the reader passes its choice in.
 
 pub(crate) mod args;
+pub(crate) mod camera;
 pub(crate) mod degenerate;
 pub(crate) mod tally;
 pub(crate) mod values;
