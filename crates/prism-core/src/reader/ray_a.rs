@@ -24,6 +24,7 @@
 //! What a1 and a2 share with dialect b (layouts, lights, the camera check,
 //! the vertex pool) is in `ray_ab.rs`.
 
+use super::builder::triangle_batch::TriangleBatch;
 use super::lexer::{parse_number, Comments, Lexer, Token};
 use super::ray_ab::{
     camera, locate, read_light, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
@@ -161,10 +162,7 @@ struct Frame {
     transform: Transform,
     open: Span,
     children: Vec<Node>,
-    tris: Vec<Tri>,
-    /// The `#shape_triangle` directive of each of `tris`.
-    tri_origins: Vec<Span>,
-    tris_at: usize,
+    tris: TriangleBatch,
 }
 
 impl Frame {
@@ -174,33 +172,17 @@ impl Frame {
             transform,
             open,
             children: Vec::new(),
-            tris: Vec::new(),
-            tri_origins: Vec::new(),
-            tris_at: 0,
+            tris: TriangleBatch::default(),
         }
     }
 
     fn push_tri(&mut self, tri: Tri, origin: Span) {
-        if self.tris.is_empty() {
-            self.tris_at = self.children.len();
-        }
-        self.tris.push(tri);
-        self.tri_origins.push(origin);
+        self.tris.push(tri, origin, self.children.len());
     }
 
     fn into_children(self, mesh: Option<MeshId>) -> (Transform, Vec<Node>) {
         let mut children = self.children;
-        if let (Some(mesh), false) = (mesh, self.tris.is_empty()) {
-            let at = self.tris_at.min(children.len());
-            children.insert(
-                at,
-                Node::Triangles {
-                    mesh,
-                    tris: self.tris,
-                    origins: self.tri_origins,
-                },
-            );
-        }
+        self.tris.place(&mut children, mesh);
         (self.transform, children)
     }
 }

@@ -9,6 +9,7 @@
 //!   gives one warning naming what was skipped, not one per token;
 //! * out-of-range material or vertex indices, unchecked by R3, are errors.
 
+use super::builder::triangle_batch::TriangleBatch;
 use super::lexer::{Comments, Lexer, Token};
 use super::ray_ab::{
     camera, locate, read_light, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
@@ -17,7 +18,7 @@ use super::toolkit::args::Args;
 use super::toolkit::values::rgb;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
-use crate::scene::{Color, Material, MaterialId, Node, Shape, TextureId, Tri};
+use crate::scene::{Color, Material, MaterialId, Node, Shape, TextureId};
 use glam::DVec3;
 
 pub fn read(ctx: &mut LoadContext, file: FileId, _role: Role) -> Result<Part, Diagnostic> {
@@ -33,9 +34,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, _role: Role) -> Result<Part, Di
         default_material: None,
         textures: Vec::new(),
         mesh: FileMesh::default(),
-        tris: Vec::new(),
-        tri_origins: Vec::new(),
-        tris_at: 0,
+        tris: TriangleBatch::default(),
         camera_at: None,
     };
     reader.run()?;
@@ -76,10 +75,7 @@ struct Reader<'t, 'c> {
     mesh: FileMesh,
     /// All triangles of the file: one `Node::Triangles`, placed where the
     /// first of them appears among the shapes.
-    tris: Vec<Tri>,
-    /// The `#shape_triangle` directive of each of `tris`.
-    tri_origins: Vec<Span>,
-    tris_at: usize,
+    tris: TriangleBatch,
     camera_at: Option<Span>,
 }
 
@@ -191,11 +187,7 @@ impl<'t> Reader<'t, '_> {
         let material = self.material_ref(m, material_at)?;
         // Repeated indices make a zero-area triangle: dropped and counted.
         if let Some(tri) = self.mesh.triangle(v, material, args.whole_span()) {
-            if self.tris.is_empty() {
-                self.tris_at = self.part.shapes.len();
-            }
-            self.tris.push(tri);
-            self.tri_origins.push(tok.span);
+            self.tris.push(tri, tok.span, self.part.shapes.len());
         }
         Ok(())
     }
@@ -317,17 +309,7 @@ impl<'t> Reader<'t, '_> {
     }
 
     fn finish(mut self) -> Part {
-        if let (Some(mesh), false) = (self.mesh.id(), self.tris.is_empty()) {
-            let at = self.tris_at.min(self.part.shapes.len());
-            self.part.shapes.insert(
-                at,
-                Node::Triangles {
-                    mesh,
-                    tris: self.tris,
-                    origins: self.tri_origins,
-                },
-            );
-        }
+        self.tris.place(&mut self.part.shapes, self.mesh.id());
         self.mesh.finish(self.ctx);
         self.part
     }

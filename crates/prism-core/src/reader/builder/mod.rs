@@ -3,4 +3,5 @@
 //! scene meshes and nodes. Grammar and messages stay in the readers.
 
 pub(crate) mod mesh_material;
+pub(crate) mod triangle_batch;
 pub(crate) mod vertex_pool;
