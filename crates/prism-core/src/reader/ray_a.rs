@@ -24,6 +24,7 @@
 //! What a1 and a2 share with dialect b (layouts, lights, the camera check,
 //! the vertex pool) is in `ray_ab.rs`.
 
+use super::builder::forward_textures::ForwardTextures;
 use super::builder::triangle_batch::TriangleBatch;
 use super::lexer::{parse_number, Comments, Lexer, Token};
 use super::ray_ab::{
@@ -202,7 +203,7 @@ struct Reader<'t, 'c> {
     default_material: Option<MaterialId>,
     /// Materials whose texture index is resolved at the end: the reference
     /// lets a material name a texture declared after it.
-    texture_refs: Vec<(MaterialId, usize)>,
+    texture_refs: ForwardTextures,
     textures: Vec<TextureId>,
     ray_files: Vec<SubsceneId>,
     key_files: Vec<AnimationId>,
@@ -230,7 +231,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             counts: [Count::default(); 6],
             materials: Vec::new(),
             default_material: None,
-            texture_refs: Vec::new(),
+            texture_refs: ForwardTextures::default(),
             textures: Vec::new(),
             ray_files: Vec::new(),
             key_files: Vec::new(),
@@ -630,7 +631,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 .declared
                 .map_or(0, |(n, _)| n);
             match usize::try_from(texture) {
-                Ok(t) if t < declared => self.texture_refs.push((id, t)),
+                Ok(t) if t < declared => self.texture_refs.add(id, texture, last.span),
                 _ => {
                     return Err(Diagnostic::error(
                         last.span,
@@ -991,12 +992,10 @@ impl<'t, 'c> Reader<'t, 'c> {
                 format!("{n} more triangles with bad vertex indices skipped (not listed); this is the first"),
             );
         }
-        for &(material, t) in &self.texture_refs {
-            let texture = self.textures.get(t).copied();
-            if let Some(m) = self.ctx.scene.materials.get_mut(material as usize) {
-                m.texture = texture;
-            }
-        }
+        // Every index is below `#texture_num`, and `check_complete` has
+        // required that many textures: none is missing.
+        let texture_refs = std::mem::take(&mut self.texture_refs);
+        let _ = texture_refs.resolve(self.ctx, &self.textures);
         let mesh_id = self.mesh.id();
         std::mem::take(&mut self.mesh).finish(self.ctx);
         let mut part = std::mem::take(&mut self.part);

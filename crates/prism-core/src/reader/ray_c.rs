@@ -10,6 +10,7 @@
 //! explicit stack of open constructs, so deep nesting cannot overflow the
 //! call stack.
 
+use super::builder::forward_textures::ForwardTextures;
 use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Comments, Lexer, Token};
 use super::toolkit::camera::{half_angle_is_valid, up_is_parallel};
@@ -112,12 +113,6 @@ enum ListKind {
     Csg(CsgOp),
 }
 
-struct PendingTexture {
-    material: MaterialId,
-    index: i64,
-    span: Span,
-}
-
 struct Reader<'a> {
     ctx: &'a mut LoadContext,
     lex: Lexer<'a>,
@@ -134,7 +129,7 @@ struct Reader<'a> {
     key_file: Option<AnimationId>,
     mesh: VertexPool,
     /// Material texture indices, checked once all textures are known.
-    pending_textures: Vec<PendingTexture>,
+    pending_textures: ForwardTextures,
     stack: Vec<Frame>,
     part: Part,
     camera: Option<(Camera, Span)>,
@@ -162,7 +157,7 @@ impl<'a> Reader<'a> {
             ray_files: Vec::new(),
             key_file: None,
             mesh: VertexPool::default(),
-            pending_textures: Vec::new(),
+            pending_textures: ForwardTextures::default(),
             stack: Vec::new(),
             part: Part::default(),
             camera: None,
@@ -421,11 +416,7 @@ impl<'a> Reader<'a> {
         });
         self.materials.push(id);
         if index != -1 {
-            self.pending_textures.push(PendingTexture {
-                material: id,
-                index,
-                span: tex.span,
-            });
+            self.pending_textures.add(id, index, tex.span);
         }
         Ok(())
     }
@@ -988,23 +979,19 @@ impl<'a> Reader<'a> {
     /// Material texture indices are checked once the file is read, as the
     /// reference does: a material may name a texture declared after it.
     fn resolve_textures(&mut self) -> Result<(), Diagnostic> {
-        for p in std::mem::take(&mut self.pending_textures) {
-            let texture = usize::try_from(p.index)
-                .ok()
-                .and_then(|i| self.textures.get(i))
-                .ok_or_else(|| {
-                    Diagnostic::error(
-                        p.span,
-                        format!(
-                            "texture index {} is out of range: {} (-1 means no texture)",
-                            p.index,
-                            count_phrase(self.textures.len(), "#texture", "#textures")
-                        ),
-                    )
-                })?;
-            self.ctx.scene.materials[p.material as usize].texture = Some(*texture);
-        }
-        Ok(())
+        let pending = std::mem::take(&mut self.pending_textures);
+        pending
+            .resolve(self.ctx, &self.textures)
+            .map_err(|missing| {
+                Diagnostic::error(
+                    missing.span,
+                    format!(
+                        "texture index {} is out of range: {} (-1 means no texture)",
+                        missing.index,
+                        count_phrase(self.textures.len(), "#texture", "#textures")
+                    ),
+                )
+            })
     }
 
     // ---- end of file ------------------------------------------------------

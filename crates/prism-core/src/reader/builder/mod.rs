@@ -2,6 +2,7 @@
 //! are read: where vertices and triangles accumulate before they become
 //! scene meshes and nodes. Grammar and messages stay in the readers.
 
+pub(crate) mod forward_textures;
 pub(crate) mod mesh_material;
 pub(crate) mod triangle_batch;
 pub(crate) mod vertex_pool;
