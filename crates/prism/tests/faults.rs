@@ -252,7 +252,14 @@ fn check_refuses_what_render_refuses() {
     fs::write(dir.path().join("good.nff"), NFF).unwrap();
     let o = prism(&["check", "up.nff", "good.nff"], dir.path());
     assert_refused(&o);
-    assert!(stderr(&o).contains("up vector"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("up` vector"), "{}", stderr(&o));
+    // At the line that breaks it, as every other input problem.
+    let line = NFF.lines().position(|l| l.starts_with("up ")).unwrap() + 1;
+    assert!(
+        stderr(&o).contains(&format!("up.nff:{line}:1: error: the `up` vector (0, 0, 0)")),
+        "{}",
+        stderr(&o)
+    );
     let out = stdout(&o);
     assert!(out.contains("up.nff: refused"), "{out}");
     assert!(out.contains("good.nff: ok"), "{out}");

@@ -5,6 +5,7 @@
 //! three, and both must work.
 
 use super::lexer::{parse_number, Comments, Lexer, Token};
+use super::toolkit::camera::{half_angle_is_valid, up_is_parallel};
 use super::toolkit::degenerate::triangle_is_degenerate;
 use super::toolkit::tally::Tally;
 use super::toolkit::values::read_colour;
@@ -145,8 +146,8 @@ impl<'a> NffReader<'a> {
             match tok.text {
                 "from" => from = Some(self.lex.vec3("the `from` eye position")?),
                 "at" => at = Some(self.lex.vec3("the `at` point")?),
-                "up" => up = Some(self.lex.vec3("the `up` vector")?),
-                "angle" => angle = Some(self.lex.number("the `angle` in degrees")?),
+                "up" => up = Some((self.lex.vec3("the `up` vector")?, tok.span)),
+                "angle" => angle = Some((self.lex.number("the `angle` in degrees")?, tok.span)),
                 "hither" => {
                     // Near plane for hidden-surface programs; a ray tracer
                     // ignores it (docs/formats.md 13.2).
@@ -166,17 +167,36 @@ impl<'a> NffReader<'a> {
         let at = at.ok_or_else(|| missing("at"))?;
         let up = up.ok_or_else(|| missing("up"))?;
         let angle = angle.ok_or_else(|| missing("angle"))?;
+        let ((up, up_span), (angle, angle_span)) = (up, angle);
         if at == from {
             return Err(Diagnostic::error(
                 v.span,
                 "`at` equals `from`: the view direction is undefined",
             ));
         }
+        // The conditions the renderer's camera needs (SPEC 1), refused here
+        // so that `check` and `render` say so at the line that breaks them.
+        if up_is_parallel((at - from).normalize(), up) {
+            return Err(Diagnostic::error(
+                up_span,
+                format!(
+                    "the `up` vector ({}, {}, {}) is zero or parallel to the view direction from `from` to `at`",
+                    up.x, up.y, up.z
+                ),
+            ));
+        }
+        let half_angle = (angle / 2.0).to_radians();
+        if !half_angle_is_valid(half_angle) {
+            return Err(Diagnostic::error(
+                angle_span,
+                format!("the `angle` is {angle}°; it must be between 0 and 180 (the full vertical angle)"),
+            ));
+        }
         self.part.camera = Some(Camera {
             position: from,
             direction: at - from,
             up,
-            half_angle: (angle / 2.0).to_radians(),
+            half_angle,
         });
         self.seen_viewpoint = true;
         Ok(())
@@ -767,6 +787,42 @@ mod tests {
         assert!(err("v\nfrom 0 0 0\nat 0 0 1\nup 0 1 0\n").contains("no `angle`"));
         // A huge count fails at the end of the data without allocating it.
         assert!(err("p 4000000000\n0 0 0\n").starts_with("unexpected end of file"));
+    }
+
+    #[test]
+    fn a_camera_the_renderer_cannot_use_is_refused_at_its_line() {
+        let at = |t: &str| {
+            let l = load(t);
+            let e = l.result.unwrap_err();
+            let text = l.sources.render(&e);
+            (e.message, text.lines().next().unwrap_or("").to_string())
+        };
+        let view = |up: &str, angle: &str| {
+            format!("v\nfrom 0 0 0\nat 0 0 -5\nup {up}\nangle {angle}\nhither 1\nresolution 8 8\n")
+        };
+        let (message, head) = at(&view("0 0 0", "45"));
+        assert_eq!(
+            message,
+            "the `up` vector (0, 0, 0) is zero or parallel to the view direction from `from` to `at`"
+        );
+        assert!(
+            head.starts_with("/tmp/prism-test/t.nff:4:1: error:"),
+            "{head}"
+        );
+        let (message, _) = at(&view("0 0 3", "45"));
+        assert!(message.contains("parallel"), "{message}");
+        let (message, head) = at(&view("0 1 0", "180"));
+        assert_eq!(
+            message,
+            "the `angle` is 180°; it must be between 0 and 180 (the full vertical angle)"
+        );
+        assert!(
+            head.starts_with("/tmp/prism-test/t.nff:5:1: error:"),
+            "{head}"
+        );
+        assert!(at(&view("0 1 0", "0")).0.contains("between 0 and 180"));
+        // A slanted up vector is fine: only its part across the view counts.
+        assert!(load(&view("0 1 1", "45")).result.is_ok());
     }
 
     #[test]
