@@ -9,7 +9,12 @@
 * Dask: a 48-frame animation on a LocalCluster of one and of two worker
   processes (one thread each), frames per second, and the wall per frame
   on one worker beside the same frame rendered in this process (the
-  difference is the per-task overhead).
+  difference is the per-task overhead);
+* a tiled frame (`--tiled 8192`, the built-in scene at depth 0) on two
+  workers: its wall beside `prism.render` of the same frame in this
+  process, and the assembly alone (the tiles' arrays copied into the frame
+  and the frame made an Image, as `render_tiled` does once the tiles are
+  back), timed on arrays of the tiles' shapes.
 
 Run with the package installed (`pip install ./crates/prism-py[dask]`):
     python3 bench/python.py --calls 50
@@ -78,11 +83,49 @@ def animation(workers, frames, size):
     return wall, statistics.median(local)
 
 
+def tiled(size):
+    import distributed
+    import numpy as np
+    import prism.dask
+    from prism import _prism
+
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=40,
+                                       memory_limit=0)
+    try:
+        with distributed.Client(cluster) as client:
+            prism.dask.render_tiled(client, None, width=512, height=512, depth=0)  # warm-up
+            t0 = time.perf_counter()
+            img = prism.dask.render_tiled(client, None, width=size, height=size, depth=0)
+            wall = time.perf_counter() - t0
+            del img
+    finally:
+        cluster.close()
+    t0 = time.perf_counter()
+    img = prism.render(width=size, height=size, depth=0, threads=2)
+    local = time.perf_counter() - t0
+    del img
+    tile = prism.dask.DEFAULT_TILE
+    regions = [(x, y, min(x + tile, size), min(y + tile, size))
+               for y in range(0, size, tile) for x in range(0, size, tile)]
+    parts = [np.random.default_rng(0).random((y1 - y0, x1 - x0, 3), dtype=np.float32)
+             for (x0, y0, x1, y1) in regions]
+    t0 = time.perf_counter()
+    rgb = np.empty((size, size, 3), dtype=np.float32)
+    for (x0, y0, x1, y1), part in zip(regions, parts):
+        rgb[y0:y1, x0:x1] = part
+    copied = time.perf_counter() - t0
+    _prism.image_from_rgb(rgb, {})
+    assembled = time.perf_counter() - t0
+    return wall, local, copied, assembled, len(regions)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--calls", type=int, default=50)
     p.add_argument("--frames", type=int, default=48)
     p.add_argument("--size", type=int, default=256)
+    p.add_argument("--tiled", type=int, default=8192)
     args = p.parse_args()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     print(f"CPU: {cpu}, {os.cpu_count()} cores")
@@ -96,6 +139,10 @@ def main():
           f"({args.frames / one:.1f} frames/s), 2 workers {two:.2f} s ({args.frames / two:.1f} "
           f"frames/s): {one / two:.2f}x; per task on one worker {one / args.frames * 1e3:.1f} ms "
           f"against {frame * 1e3:.1f} ms for the same frame rendered in this process")
+    wall, local, copied, assembled, tiles = tiled(args.tiled)
+    print(f"{args.tiled}² tiled frame, depth 0, {tiles} tiles on 2 workers: {wall:.2f} s against "
+          f"{local:.2f} s for prism.render on 2 threads here; assembly {assembled:.2f} s "
+          f"({copied:.2f} s of it placing the tiles)")
 
 
 if __name__ == "__main__":

@@ -306,13 +306,25 @@ fn film_of(array: &Bound<'_, numpy::PyArray3<f32>>) -> PyResult<Film> {
     if shape[2] != 3 {
         return Err(PyValueError::new_err("the array must be H×W×3"));
     }
+    let readonly = array.readonly();
+    let pixels = match readonly.as_slice() {
+        // C-contiguous (what numpy makes and the tiles are assembled into):
+        // one pass from numpy's memory into the film, without the GIL.
+        Ok(flat) => array.py().allow_threads(|| colors_of(flat)),
+        Err(_) => colors_of(&array.to_vec()?),
+    };
     Ok(Film {
         width: shape[1] as u32,
         height: shape[0] as u32,
-        pixels: (array.to_vec()?.chunks_exact(3))
-            .map(|c| Color::new(c[0], c[1], c[2]))
-            .collect(),
+        pixels,
     })
+}
+
+/// Flat RGB floats as colours.
+fn colors_of(flat: &[f32]) -> Vec<Color> {
+    flat.chunks_exact(3)
+        .map(|c| Color::new(c[0], c[1], c[2]))
+        .collect()
 }
 
 /// The film's pixels as one flat f32 vector, without copying them.
@@ -663,7 +675,7 @@ fn image_from_rgb(
 ) -> PyResult<Image> {
     let diagnostics = PyList::empty_bound(py).into_any().unbind();
     let film = film_of(&rgb)?;
-    let rgb8 = film.to_rgb8();
+    let rgb8 = py.allow_threads(|| film.to_rgb8());
     Image::new(py, film, rgb8, None, stats.into_any().unbind(), diagnostics)
 }
 

@@ -256,7 +256,9 @@ fn check_refuses_what_render_refuses() {
     // At the line that breaks it, as every other input problem.
     let line = NFF.lines().position(|l| l.starts_with("up ")).unwrap() + 1;
     assert!(
-        stderr(&o).contains(&format!("up.nff:{line}:1: error: the `up` vector (0, 0, 0)")),
+        stderr(&o).contains(&format!(
+            "up.nff:{line}:1: error: the `up` vector (0, 0, 0)"
+        )),
         "{}",
         stderr(&o)
     );

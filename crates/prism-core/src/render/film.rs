@@ -56,11 +56,12 @@ impl Film {
 
 /// `pixels` as 8-bit RGB bytes, each channel [`quantize`]d.
 pub fn quantize_all(pixels: &[Color]) -> Vec<u8> {
-    // Sized up front: `flat_map` cannot tell `collect` its length, and
-    // growing a 4K frame's 25 MB by doubling cost more than the quantising.
-    let mut out = Vec::with_capacity(3 * pixels.len());
-    for c in pixels {
-        out.extend_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
+    // Sized up front and filled in place: growing a 4K frame's 25 MB by
+    // doubling, or pushing three bytes at a time, cost more than the
+    // quantising.
+    let mut out = vec![0u8; 3 * pixels.len()];
+    for (rgb, c) in out.chunks_exact_mut(3).zip(pixels) {
+        rgb.copy_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
     }
     out
 }
@@ -78,6 +79,17 @@ pub fn quantize(c: f32) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantize_all_keeps_the_pixel_and_channel_order() {
+        let pixels = [
+            Color::new(0.0, 0.5 / 255.0, 1.0),
+            Color::new(-1.0, 2.0, f32::NAN),
+            Color::new(0.2, 0.4, 0.6),
+        ];
+        assert_eq!(quantize_all(&pixels), [0, 1, 255, 0, 255, 0, 51, 102, 153]);
+        assert!(quantize_all(&[]).is_empty());
+    }
 
     #[test]
     fn quantize_clamps_and_rounds_halves_up() {
