@@ -2,7 +2,9 @@
 // with the worker pool, and keeps the testing contract: `#scene=<URL>`
 // renders that scene on open, `<html data-state>` becomes "done" or
 // "error" when a render ends ("stopped" after Stop), the image is
-// `<canvas id="image">`.
+// `<canvas id="image">`. "Compare with my image" (compare.js) compares a
+// student's own render with the page's.
+import { createCompare, isImage } from './compare.js';
 import { createEditor } from './editor.js';
 import { RenderPool, workerCount } from './render.js';
 import { asText, chooseScene, droppedFiles, pickedFiles } from './files.js';
@@ -11,6 +13,7 @@ const $ = (id) => document.getElementById(id);
 const canvas = $('image');
 const context = canvas.getContext('2d');
 const pool = new RenderPool(workerCount());
+const compare = createCompare(pool, canvas);
 const EDIT_DELAY_MS = 500;
 
 // The scene on the page: its name (empty: the built-in scene), bytes, the
@@ -78,16 +81,21 @@ function render() {
         $('stats').textContent = statsLine(r.stats);
         $('download').disabled = false;
         setState('done');
+        compare.renderEnded('done');
       } else if (r.stopped) {
         $('stats').textContent = 'stopped';
         setState('stopped');
+        compare.renderEnded('stopped');
       } else {
         $('stats').textContent = 'the scene cannot be rendered';
         showDiagnostics(r.error.diagnostics, r.error.text);
         setState('error');
+        compare.renderEnded('error');
       }
     },
   });
+  // After the start: starting stops the previous render, which ends it.
+  compare.renderStarted();
 }
 
 // The closing line of `prism render`, with the page's own clock (the
@@ -134,6 +142,12 @@ async function openUrl(url) {
 function openFiles(files) {
   const name = chooseScene(files);
   if (!name) {
+    // An image dropped on the page is one to compare with the render.
+    const image = [...files.keys()].find(isImage);
+    if (image && files.size === 1) {
+      compare.use(image, files.get(image));
+      return;
+    }
     setState('error');
     $('diagnostics').textContent = 'prism: error: none of the files is a scene (.ray, .nff, .obj, .ply)\n';
     return;

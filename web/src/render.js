@@ -30,7 +30,34 @@ export class RenderPool {
     });
     this.generation = 0;
     this.current = null;
-    for (const w of this.workers) w.onmessage = (e) => this.current?.receive(w, e.data);
+    this.comparisons = new Map();
+    this.comparisonId = 0;
+    for (const w of this.workers) {
+      w.onmessage = (e) => {
+        if (e.data.type === 'compared') this.compared(e.data);
+        else this.current?.receive(w, e.data);
+      };
+    }
+  }
+
+  // Compares a student's image with a frame on the first worker (after any
+  // tile it has queued): `request` is { reference (RGBA8), width, height,
+  // name, bytes }; resolves to the worker's `compared` message.
+  compare(request) {
+    this.comparisonId += 1;
+    const id = this.comparisonId;
+    return new Promise((resolve) => {
+      this.comparisons.set(id, resolve);
+      this.ready.then(() => {
+        this.workers[0].postMessage({ type: 'compare', id, ...request }, [request.reference.buffer]);
+      });
+    });
+  }
+
+  compared(m) {
+    const resolve = this.comparisons.get(m.id);
+    this.comparisons.delete(m.id);
+    resolve?.(m);
   }
 
   // Starts a render of `job` ({ name, text, files, options }); `hooks`:

@@ -1,7 +1,9 @@
 // One render worker: loads the scene the page sends into prism-web, then
 // renders the tiles the page hands it, one message per tile, so the page
-// can stop a render between tiles and share them among workers.
-import init, { Files, Scene, aovPicture } from './pkg/prism_web.js';
+// can stop a render between tiles and share them among workers. It also
+// compares a student's image with the page's render when asked
+// (`{ type: 'compare' }`, answered by `{ type: 'compared' }`).
+import init, { Files, Scene, aovPicture, comparePictures } from './pkg/prism_web.js';
 
 // The instantiation: of the compiled module the page sends first, or, for
 // a worker started without one (bench.mjs), of the module it fetches.
@@ -64,6 +66,19 @@ function aov(m) {
   }
 }
 
+function compare(m) {
+  const started = performance.now();
+  try {
+    const r = comparePictures(m.reference, m.width, m.height, m.name, m.bytes);
+    postMessage({
+      type: 'compared', id: m.id, ok: true, text: r.text, json: r.json, width: r.width, height: r.height,
+      heatmap: r.heatmap, mine: r.mine, ms: performance.now() - started,
+    }, [r.heatmap.buffer, r.mine.buffer]);
+  } catch (err) {
+    postMessage({ type: 'compared', id: m.id, ok: false, error: failure(err) });
+  }
+}
+
 self.onmessage = async (e) => {
   const m = e.data;
   if (m.type === 'module') {
@@ -75,4 +90,5 @@ self.onmessage = async (e) => {
   if (m.type === 'load') load(m);
   else if (m.type === 'tile') tile(m);
   else if (m.type === 'aov') aov(m);
+  else if (m.type === 'compare') compare(m);
 };

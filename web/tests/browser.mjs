@@ -99,6 +99,12 @@ export function cliRender(scene, args, aov) {
   }
 }
 
+// `prism ARGS...`: its exit status and output.
+export function cli(args) {
+  const r = spawnSync(prism, args, { encoding: 'utf8' });
+  return { status: r.status, stdout: r.stdout, stderr: r.stderr };
+}
+
 // What `prism render FILE` prints on standard error, run in `cwd`.
 export function cliErrors(cwd, file) {
   const r = spawnSync(prism, ['render', file, '-q', '-o', join(cwd, 'out.ppm')], { cwd, encoding: 'utf8' });

@@ -1,13 +1,14 @@
 // The page in a real browser: bundled examples render via `#scene=` and by
 // a dropped folder to the bytes of `prism render`, a bad scene shows the
-// CLI's diagnostic on its line, Stop ends a long render, and no test sees
-// a console error.
+// CLI's diagnostic on its line, Stop ends a long render, "Compare with my
+// image" shows the numbers of `prism diff`, and no test sees a console
+// error.
 import { after, afterEach, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { canvasRgb, cliErrors, cliRender, dist, newPage, openBrowser, waitForEnd } from './browser.mjs';
+import { canvasRgb, cli, cliErrors, cliRender, dist, newPage, openBrowser, waitForEnd } from './browser.mjs';
 
 let browser;
 let page;
@@ -67,13 +68,17 @@ describe('bundled examples via #scene= render the bytes of prism render', () => 
 
 // Drops `files` (name -> bytes) on the page as a drag and drop would.
 async function drop(files) {
+  await dropOn('body', files);
+}
+
+async function dropOn(selector, files) {
   const payload = Object.entries(files).map(([name, bytes]) => [name, [...bytes]]);
   const dataTransfer = await page.evaluateHandle((entries) => {
     const dt = new DataTransfer();
     for (const [name, bytes] of entries) dt.items.add(new File([new Uint8Array(bytes)], name));
     return dt;
   }, payload);
-  await page.dispatchEvent('body', 'drop', { dataTransfer });
+  await page.dispatchEvent(selector, 'drop', { dataTransfer });
 }
 
 async function blankPage() {
@@ -160,4 +165,103 @@ test('the module is fetched and compiled once for all the workers', async () => 
   await page.goto(`${browser.server.url}#width=64&height=48`);
   assert.equal(await waitForEnd(page), 'done');
   assert.deepEqual(fetched.map((u) => u.split('/').pop()), ['prism_web_bg.wasm']);
+});
+
+// The compare section's outcome once it settles.
+async function compared() {
+  await page.waitForFunction(
+    () => ['done', 'error'].includes(document.getElementById('compare').dataset.state),
+    null,
+    { timeout: 60_000 },
+  );
+  return page.evaluate(() => {
+    const c = document.getElementById('compare');
+    return { state: c.dataset.state, json: c.dataset.json, text: document.getElementById('compare-text').textContent };
+  });
+}
+
+// An 8-bit binary PPM of RGB bytes.
+function ppm(width, height, rgb) {
+  return Buffer.concat([Buffer.from(`P6\n${width} ${height}\n255\n`), Buffer.from(rgb)]);
+}
+
+test('Compare with my image shows the numbers of prism diff', async () => {
+  const [w, h] = [64, 48];
+  const scene = example('examples/spd/balls.nff');
+  const dir = mkdtempSync(join(tmpdir(), 'prism-web-compare-'));
+  try {
+    const reference = join(dir, 'reference.png');
+    assert.equal(cli(['render', scene, '--width', `${w}`, '--height', `${h}`, '-q', '-o', reference]).status, 0);
+    page = await newPage(browser);
+    await page.goto(`${browser.server.url}#scene=examples/spd/balls.nff&width=${w}&height=${h}`);
+    assert.equal(await waitForEnd(page), 'done');
+
+    // The CLI's own render, dropped on the compare zone: identical.
+    await dropOn('#compare-drop', { 'reference.png': readFileSync(reference) });
+    let got = await compared();
+    assert.equal(got.state, 'done', got.text);
+    assert.match(got.text, /^the page's render vs reference\.png: 64×48, tolerance 2 levels\n/);
+    assert.match(got.text, /\nagree: 0 of 3072 pixels differ by more than 2 /);
+    assert.match(got.text, /\nFLIP {2}not computed in the browser \(use `prism diff`\)\n/);
+
+    // Some pixels changed, one of them by one level: prism diff's numbers.
+    const rgb = Buffer.from(cliRender(scene, ['--width', `${w}`, '--height', `${h}`]).image.rgb);
+    const nudge = (i, d) => { rgb[i] = rgb[i] > 127 ? rgb[i] - d : rgb[i] + d; };
+    nudge(0, 1);
+    nudge(3 * 100 + 1, 1);
+    nudge(3 * 500 + 2, 40);
+    nudge(3 * 1000, 120);
+    for (let i = 3 * 2000; i < 3 * 2040; i += 1) nudge(i, 3);
+    const mine = join(dir, 'mine.ppm');
+    writeFileSync(mine, ppm(w, h, rgb));
+    await page.evaluate(() => { document.getElementById('compare').dataset.state = ''; });
+    await page.setInputFiles('#compare-file', { name: 'mine.ppm', mimeType: 'image/x-portable-pixmap', buffer: readFileSync(mine) });
+    got = await compared();
+    assert.equal(got.state, 'done', got.text);
+    const diff = cli(['diff', reference, mine, '--json']);
+    assert.equal(diff.status, 3, diff.stderr); // 3: the images differ
+    const want = JSON.parse(diff.stdout);
+    const page_ = JSON.parse(got.json);
+    for (const key of ['width', 'height', 'tolerance', 'differing_pixels', 'agree', 'min_within', 'attribution']) {
+      assert.deepEqual(page_[key], want[key], key);
+    }
+    assert.ok(page_.differing_pixels > 0 && !page_.agree);
+    assert.equal(page_.flip, null);
+    for (const part of ['r', 'g', 'b', 'overall']) {
+      const [p, c] = part === 'overall' ? [page_.overall, want.overall] : [page_.channels[part], want.channels[part]];
+      for (const k of ['within', 'mean', 'max', 'psnr_db', 'ssim']) {
+        const close = p[k] === c[k] || Math.abs(p[k] - c[k]) <= 1e-12 * Math.max(1, Math.abs(c[k]));
+        assert.ok(close, `${part}.${k}: page ${p[k]}, prism diff ${c[k]}`);
+      }
+    }
+    // The table as the CLI prints it, but for its first line and ꟻLIP's.
+    const text = cli(['diff', reference, mine]).stdout.split('\n');
+    const shown = got.text.split('\n');
+    assert.equal(shown.length, text.length);
+    for (let i = 1; i < text.length; i += 1) {
+      if (!text[i].startsWith('FLIP')) assert.equal(shown[i], text[i]);
+    }
+    // The difference map: black where identical, coloured where not.
+    const map = await page.evaluate(() => {
+      const c = document.getElementById('compare-heatmap');
+      const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      return { width: c.width, height: c.height, first: [...d.slice(0, 4)], changed: [...d.slice(4000, 4004)], same: [...d.slice(8, 12)] };
+    });
+    assert.deepEqual([map.width, map.height], [w, h]);
+    assert.deepEqual(map.same, [0, 0, 0, 255]);
+    assert.notDeepEqual(map.first, [0, 0, 0, 255]);
+    assert.notDeepEqual(map.changed, [0, 0, 0, 255]);
+
+    // A picture of another size, dropped anywhere on the page: a message.
+    const small = ppm(32, 24, Buffer.alloc(32 * 24 * 3, 7));
+    await page.evaluate(() => { document.getElementById('compare').dataset.state = ''; });
+    await dropOn('body', { 'small.ppm': small });
+    got = await compared();
+    assert.equal(got.state, 'error');
+    assert.equal(got.text, "prism: error: the images differ in size: the page's render is 64×48, small.ppm is 32×24; "
+      + 'set Width and Height to 32 and 24 to render at your image\'s size\n');
+    assert.equal(await page.evaluate(() => document.documentElement.dataset.state), 'done');
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
 });

@@ -5,6 +5,8 @@
 //! * [`metrics`]: within-tolerance fractions, mean and max difference,
 //!   PSNR, SSIM and ꟻLIP, per channel and overall;
 //! * [`heatmap`]: the ꟻLIP error map as a picture;
+//! * [`magnitude`]: a difference map needing no ꟻLIP (the largest channel
+//!   difference of each pixel), as a picture;
 //! * [`attribute`]: the likely cause of a difference, as one sentence;
 //! * [`suspects`]: the causes only a render of the scene can tell (a term
 //!   of the formula, shadows, depth, the refractive index), and where the
@@ -13,13 +15,21 @@
 //! * [`manifest`], [`grade`], [`html`]: `prism grade` for a whole class.
 //!
 //! The `prism` command is a thin layer over this crate.
+//!
+//! ꟻLIP, [`heatmap`], [`grade`] and [`html`] need the `flip` feature (on by
+//! default; its C++ does not build for WebAssembly). Without it ꟻLIP is not
+//! computed: [`Metrics::flip`] is NaN unless the pictures are identical.
 
 #![deny(missing_docs)]
 
 pub mod attribute;
+#[cfg(feature = "flip")]
 pub mod grade;
+#[cfg(feature = "flip")]
 pub mod heatmap;
+#[cfg(feature = "flip")]
 pub mod html;
+pub mod magnitude;
 pub mod manifest;
 pub mod metrics;
 pub mod picture;

@@ -331,10 +331,17 @@ fn blur_valid(p: &[f64], w: usize, h: usize, g: &[f64; WINDOW]) -> Vec<f64> {
 
 /// ꟻLIP's per-pixel error, from NVIDIA's reference code. The sizes were
 /// checked by the caller, so the crate's size assertions cannot fire.
+#[cfg(feature = "flip")]
 fn flip_map(a: &Picture, b: &Picture) -> Vec<f32> {
     let fa = nv_flip::FlipImageRgb8::with_data(a.width, a.height, &a.rgb8);
     let fb = nv_flip::FlipImageRgb8::with_data(b.width, b.height, &b.rgb8);
     nv_flip::flip(fa, fb, nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec()
+}
+
+/// Without the `flip` feature ꟻLIP is not computed: NaN everywhere.
+#[cfg(not(feature = "flip"))]
+fn flip_map(a: &Picture, _: &Picture) -> Vec<f32> {
+    vec![f32::NAN; a.pixel_count()]
 }
 
 #[cfg(test)]

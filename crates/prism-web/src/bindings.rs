@@ -1,8 +1,9 @@
-//! The JavaScript face of [`crate::session`] (wasm32 only): `Files`,
-//! `Scene`, `Tile` and `aovPicture`, as `web/src/worker.js` uses them.
+//! The JavaScript face of [`crate::session`] and [`crate::compare`] (wasm32
+//! only): `Files`, `Scene`, `Tile`, `aovPicture` and `comparePictures`, as
+//! `web/src/worker.js` uses them.
 
 use crate::session::{self, Failure, Note, Options, Session};
-use js_sys::{Array, Function, Object, Reflect};
+use js_sys::{Array, Function, Object, Reflect, Uint8Array};
 use prism_core::reader::MemoryFiles;
 use prism_core::render::{Aov, Region};
 use wasm_bindgen::prelude::*;
@@ -201,4 +202,37 @@ pub fn aov_picture(kind: &str, width: u32, height: u32, raw: &[f32]) -> Result<V
     let kind = parse_aov(kind)?.ok_or_else(|| JsValue::from_str("no AOV named"))?;
     session::aov_picture(kind, width, height, raw)
         .ok_or_else(|| JsValue::from_str("the AOV values do not fill the frame"))
+}
+
+/// Compares the student's file `name` (its bytes `mine`) with the page's
+/// render (`reference`, RGBA8, `width × height`) as `prism diff` does, at
+/// its default tolerance and fraction. Returns `{ text, json, width,
+/// height, heatmap, mine }` (the two pictures RGBA8); throws `{ text,
+/// diagnostics }` for an unreadable file or sizes that differ.
+#[wasm_bindgen(js_name = comparePictures)]
+pub fn compare_pictures(
+    reference: &[u8],
+    width: u32,
+    height: u32,
+    name: &str,
+    mine: &[u8],
+) -> Result<Object, JsValue> {
+    let fail = |text: String| {
+        failure_object(Failure {
+            text,
+            notes: Vec::new(),
+        })
+    };
+    let reference = crate::compare::rgba_picture(width, height, reference)
+        .ok_or_else(|| fail("prism: error: the page's render does not fill its frame\n".into()))?;
+    let c = crate::compare::compare(&reference, name, mine, prism_diff::Thresholds::default())
+        .map_err(fail)?;
+    let o = Object::new();
+    set(&o, "text", c.text);
+    set(&o, "json", c.json);
+    set(&o, "width", width);
+    set(&o, "height", height);
+    set(&o, "heatmap", Uint8Array::from(&c.heatmap[..]));
+    set(&o, "mine", Uint8Array::from(&c.mine[..]));
+    Ok(o)
 }

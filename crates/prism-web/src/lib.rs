@@ -4,9 +4,13 @@
 //! thread: no pool, no big stack), and sends back 8-bit pixels, the same
 //! bytes `prism render` writes for those pixels.
 //!
-//! The logic is plain Rust ([`session`]), tested natively; [`bindings`]
+//! A worker also compares a student's own image with the page's render
+//! ([`compare`]: `prism diff`'s numbers and a difference map).
+//!
+//! The logic is plain Rust ([`session`], [`compare`]), tested natively; [`bindings`]
 //! (wasm32 only) is the thin wasm-bindgen face the JavaScript sees.
 
+pub mod compare;
 pub mod session;
 
 #[cfg(target_arch = "wasm32")]
