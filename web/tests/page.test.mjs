@@ -203,6 +203,16 @@ test('Compare with my image shows the numbers of prism diff', async () => {
     assert.match(got.text, /^the page's render vs reference\.png: 64×48, tolerance 2 levels\n/);
     assert.match(got.text, /\nagree: 0 of 3072 pixels differ by more than 2 /);
     assert.match(got.text, /\nFLIP {2}not computed in the browser \(use `prism diff`\)\n/);
+    // The same render as the other files prism render writes: read alike.
+    for (const ext of ['bmp', 'pfm', 'exr']) {
+      const file = join(dir, `reference.${ext}`);
+      assert.equal(cli(['render', scene, '--width', `${w}`, '--height', `${h}`, '-q', '-o', file]).status, 0);
+      await page.evaluate(() => { document.getElementById('compare').dataset.state = ''; });
+      await dropOn('#compare-drop', { [`reference.${ext}`]: readFileSync(file) });
+      got = await compared();
+      assert.equal(got.state, 'done', got.text);
+      assert.match(got.text, /\nagree: 0 of 3072 pixels differ by more than 2 /, ext);
+    }
 
     // Some pixels changed, one of them by one level: prism diff's numbers.
     const rgb = Buffer.from(cliRender(scene, ['--width', `${w}`, '--height', `${h}`]).image.rgb);
