@@ -7,11 +7,13 @@
 It renders each scene once with the given prism (the "student" images are
 made from those renders), writes the submissions to a temporary folder, then
 times two runs of `prism grade`: cold (an empty reference cache: the ten
-references are rendered) and warm (every reference from the cache). The class
-is, per scene: 50 % exact copies, 30 % with one level of noise on every
-seventh sample (these pass, but every metric and ꟻLIP is computed in full),
-and 20 % faults in turn: rows flipped, red and blue swapped, gamma 2.2
-applied, a missing file, a corrupt file, a wrong size.
+references are rendered, and the renders that attribute the failing images)
+and warm (all of them from the cache). The class is, per scene: 50 % exact
+copies, 30 % with one level of noise on every seventh sample (these pass:
+every metric is computed in full but ꟻLIP, which `prism grade` computes for
+failing images only unless `--flip all` is passed on), and 20 % faults in
+turn: rows flipped, red and blue swapped, gamma 2.2 applied, a missing file, a
+corrupt file, a wrong size.
 """
 
 import argparse
@@ -103,6 +105,7 @@ def main():
     ap.add_argument("--prism", default=os.path.join(HERE, "..", "target", "release", "prism"))
     ap.add_argument("--students", type=int, default=200)
     ap.add_argument("--threads", type=int)
+    ap.add_argument("--flip", choices=["failing", "all"], help="passed on to prism grade")
     ap.add_argument("--keep", help="keep the class and the reports in this folder")
     a = ap.parse_args()
     root = a.keep or tempfile.mkdtemp(prefix="prism-grade-bench-")
@@ -117,6 +120,8 @@ def main():
         cmd = [a.prism, "grade", manifest, subs, "-o", out]
         if a.threads:
             cmd += ["--threads", str(a.threads)]
+        if a.flip:
+            cmd += ["--flip", a.flip]
         for run in ("cold", "warm"):
             t = time.time()
             subprocess.run(cmd, check=True)

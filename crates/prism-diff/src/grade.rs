@@ -13,7 +13,7 @@
 use crate::attribute::attribute;
 use crate::heatmap::{heatmap_thumbnail, thumbnail};
 use crate::manifest::{self, GradedScene, ManifestError};
-use crate::metrics::{compare, Metrics};
+use crate::metrics::{flip_map, flip_mean, measure, Metrics};
 use crate::picture::{Picture, ReadErrorKind, EXTENSIONS};
 use crate::report::percent;
 use crate::suspects::Suspects;
@@ -42,6 +42,23 @@ pub struct GradeOptions {
     pub threads: Option<usize>,
     /// Where reference renders are kept between runs.
     pub cache_dir: PathBuf,
+    /// Which compared images get ꟻLIP and its heatmap.
+    pub flip: FlipCells,
+}
+
+/// Which compared images `prism grade` computes ꟻLIP (and its heatmap) for.
+/// It is the costliest number by far, and it does not decide a grade
+/// (`within` does), so by default only the images that fail get it: there
+/// the grader wants to see where and how much.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FlipCells {
+    /// Only images that differ beyond the tolerance; a passing image's
+    /// ꟻLIP is reported as not computed (an image equal to the reference
+    /// has ꟻLIP 0, known without computing).
+    #[default]
+    Failing,
+    /// Every compared image.
+    All,
 }
 
 /// What stopped the grading.
@@ -84,6 +101,13 @@ pub struct Reference {
     pub warnings: Vec<String>,
     /// Its thumbnail as a `data:` URI.
     pub thumbnail: String,
+    /// The name it is cached under (see [`cache_key`]); the renders that
+    /// attribute differences ([`Suspects`]) are cached under it too.
+    pub cache_key: String,
+    /// Whether the renders that attribute differences came from the cache:
+    /// `None` when none were needed (no image of the scene differs) or
+    /// they could not be made.
+    pub suspects_from_cache: Option<bool>,
 }
 
 /// How a cell came out.
@@ -124,7 +148,8 @@ pub struct Thumbnails {
     /// the reference (the report shows the reference's) or there is none.
     pub submission: Option<String>,
     /// The ꟻLIP heatmap as a `data:` URI; `None` when there is nothing to
-    /// show (identical images, or no image).
+    /// show (identical images, or no image) or ꟻLIP was not computed (the
+    /// cell's `metrics.flip` is `None`).
     pub heatmap: Option<String>,
     /// The submission equals the reference exactly.
     pub identical: bool,
@@ -190,17 +215,24 @@ pub fn grade(
         .map_err(|e| GradeError::Internal(format!("cannot start the worker threads: {e}")))?;
     // The folder first: a mistyped name should not wait for the renders.
     let students = students(submissions)?;
-    let references = references(&scenes, options)?;
+    let mut references = references(&scenes, options)?;
     let tasks: Vec<(usize, usize)> = (0..students.len())
         .flat_map(|s| (0..references.len()).map(move |r| (s, r)))
         .collect();
     let mut cells: Vec<Cell> = pool.install(|| {
         tasks
             .par_iter()
-            .map(|&(s, r)| grade_cell(&students[s], submissions, &references[r]))
+            .map(|&(s, r)| grade_cell(&students[s], submissions, &references[r], options.flip))
             .collect()
     });
-    attribute_by_rendering(&mut cells, &tasks, &references, submissions, &pool);
+    attribute_by_rendering(
+        &mut cells,
+        &tasks,
+        &mut references,
+        submissions,
+        options,
+        &pool,
+    );
     Ok(Grades {
         references,
         students: students.into_iter().map(|s| s.name).collect(),
@@ -208,17 +240,20 @@ pub fn grade(
     })
 }
 
-/// Replaces the picture-only attribution of every differing cell by the
-/// renders' ([`Suspects`]): for each scene with a differing submission its
-/// suspects are rendered once (each render on all threads), then the
+/// Attributes every differing cell by the renders ([`Suspects`]): for each
+/// scene with a differing submission its suspects are taken from the cache
+/// or rendered once (each render on all threads) and cached, then the
 /// differing cells are explained in parallel. Done after grading, not on
 /// demand inside it, because a render's thread pool waiting on a grading
 /// thread would let that thread take up another cell of the same scene.
+/// Where the suspects cannot be made, the pictures alone attribute
+/// ([`attribute`]: flips, swaps, gamma).
 fn attribute_by_rendering(
     cells: &mut [Cell],
     tasks: &[(usize, usize)],
-    references: &[Reference],
+    references: &mut [Reference],
     root: &Path,
+    options: &GradeOptions,
     pool: &rayon::ThreadPool,
 ) {
     let differs = |r: usize| {
@@ -226,26 +261,52 @@ fn attribute_by_rendering(
     };
     let suspects: Vec<Option<Suspects>> = (0..references.len())
         .map(|r| {
-            let scene = &references[r].scene;
-            differs(r)
-                .then(|| Suspects::new(&SceneInput::path(&scene.path), &scene.settings).ok())
-                .flatten()
+            if !differs(r) {
+                return None;
+            }
+            let reference = &mut references[r];
+            let cached = options
+                .cache_dir
+                .join(format!("{}.suspects", reference.cache_key));
+            let size = (reference.picture.width, reference.picture.height);
+            if let Some(s) = fs::read(&cached)
+                .ok()
+                .and_then(|b| Suspects::from_bytes(&b))
+                .filter(|s| (s.width, s.height) == size)
+            {
+                reference.suspects_from_cache = Some(true);
+                return Some(s);
+            }
+            let scene = &reference.scene;
+            let mut settings = scene.settings.clone();
+            settings.execution = prism_core::render::Execution::Pool {
+                threads: options.threads,
+            };
+            let s = Suspects::new(&SceneInput::path(&scene.path), &settings).ok()?;
+            // As for the references: a failed write costs renders next
+            // time, not this grading.
+            let _ = write_atomically(&cached, &s.to_bytes());
+            reference.suspects_from_cache = Some(false);
+            Some(s)
         })
         .collect();
+    let references = &*references;
     pool.install(|| {
         cells.par_iter_mut().zip(tasks).for_each(|(cell, &(_, r))| {
-            let (Some(s), Some(file)) = (&suspects[r], &cell.file) else {
-                return;
-            };
             if cell.outcome != Outcome::Differs {
                 return;
             }
-            if let Ok(picture) = Picture::open(&root.join(file)) {
-                let tolerance = references[r].scene.tolerance;
-                if let Some(line) = s.attribution(&picture.rgb8, tolerance) {
-                    cell.attribution = Some(line);
-                }
-            }
+            let Some(file) = &cell.file else {
+                return;
+            };
+            let Ok(picture) = Picture::open(&root.join(file)) else {
+                return;
+            };
+            let tolerance = references[r].scene.tolerance;
+            cell.attribution = match &suspects[r] {
+                Some(s) => s.attribution(&picture.rgb8, tolerance),
+                None => attribute(&references[r].picture, &picture, tolerance),
+            };
         })
     });
 }
@@ -331,6 +392,8 @@ pub fn references(
             from_cache,
             warnings,
             thumbnail,
+            cache_key: key,
+            suspects_from_cache: None,
         });
     }
     Ok(out)
@@ -438,7 +501,7 @@ fn students(dir: &Path) -> Result<Vec<Student>, GradeError> {
     Ok(out)
 }
 
-fn grade_cell(student: &Student, root: &Path, reference: &Reference) -> Cell {
+fn grade_cell(student: &Student, root: &Path, reference: &Reference, flip: FlipCells) -> Cell {
     let scene = &reference.scene;
     let mut cell = Cell {
         student: student.name.clone(),
@@ -488,8 +551,8 @@ fn grade_cell(student: &Student, root: &Path, reference: &Reference) -> Cell {
         }
     };
     let r = &reference.picture;
-    let comparison = match compare(r, &picture, scene.tolerance) {
-        Ok(c) => c,
+    let mut m = match measure(r, &picture, scene.tolerance) {
+        Ok(m) => m,
         Err(_) => {
             cell.outcome = Outcome::WrongSize;
             cell.reason = Some(format!(
@@ -499,25 +562,24 @@ fn grade_cell(student: &Student, root: &Path, reference: &Reference) -> Cell {
             return cell;
         }
     };
-    let m = comparison.metrics;
     let identical = picture.rgb8 == r.rgb8;
+    let pass = m.agree(scene.min_within);
+    // ꟻLIP of equal pictures is 0 everywhere: every term is a difference.
+    let map = (!identical && (!pass || flip == FlipCells::All)).then(|| flip_map(r, &picture));
+    m.flip = match &map {
+        Some(map) => Some(flip_mean(map)),
+        None if identical => Some(0.0),
+        None => None,
+    };
     cell.thumbnails = Thumbnails {
         submission: (!identical).then(|| jpeg_uri(&thumbnail(&picture, THUMBNAIL.0, THUMBNAIL.1))),
-        heatmap: if identical {
-            None
-        } else {
-            heatmap_thumbnail(
-                &comparison.flip_map,
-                r.width,
-                r.height,
-                THUMBNAIL.0,
-                THUMBNAIL.1,
-            )
-            .map(|p| png_uri(&p))
-        },
+        heatmap: map.and_then(|map| {
+            heatmap_thumbnail(&map, r.width, r.height, THUMBNAIL.0, THUMBNAIL.1)
+                .map(|p| png_uri(&p))
+        }),
         identical,
     };
-    if m.agree(scene.min_within) {
+    if pass {
         cell.outcome = Outcome::Pass;
         cell.points = scene.points;
     } else {
@@ -528,9 +590,8 @@ fn grade_cell(student: &Student, root: &Path, reference: &Reference) -> Cell {
             scene.tolerance,
             percent(scene.min_within)
         ));
-        // A first answer from the pictures alone (a flip, a swap, gamma);
-        // `attribute_by_rendering` improves on it.
-        cell.attribution = attribute(r, &picture, scene.tolerance);
+        // The attribution comes after, from renders of the scene
+        // (`attribute_by_rendering`).
     }
     cell.metrics = Some(m);
     cell
@@ -571,6 +632,10 @@ fn data_uri(mime: &str, bytes: &[u8]) -> String {
     )
 }
 
+/// What `grades.csv` holds in the `flip` column of a compared image whose
+/// ꟻLIP was not computed (a passing image, without `--flip all`).
+pub const NOT_COMPUTED: &str = "not computed";
+
 /// `grades.csv`: one row per student and scene.
 pub fn csv(g: &Grades) -> String {
     let mut out = String::from(
@@ -584,7 +649,8 @@ pub fn csv(g: &Grades) -> String {
                 m.overall.max.to_string(),
                 crate::report::psnr(m.overall.psnr),
                 format!("{:.6}", m.overall.ssim),
-                format!("{:.6}", m.flip),
+                m.flip
+                    .map_or_else(|| NOT_COMPUTED.to_string(), |f| format!("{f:.6}")),
             ],
             None => Default::default(),
         };
@@ -684,6 +750,127 @@ mod tests {
         assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
         assert_eq!(number(10.0), "10");
         assert_eq!(number(2.5), "2.5");
+    }
+
+    /// A picture with detail everywhere.
+    fn textured(w: u32, h: u32) -> Picture {
+        let mut v = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let n = x.wrapping_mul(0x9E37_79B9) ^ y.wrapping_mul(0x85EB_CA6B);
+                let n = n ^ (n >> 15);
+                v.extend([
+                    ((x * 3 + y) % 180) as u8 + (n % 60) as u8,
+                    ((y * 2) % 200) as u8 + ((n >> 8) % 50) as u8,
+                    (((x ^ y) * 5) % 160) as u8 + ((n >> 16) % 90) as u8,
+                ]);
+            }
+        }
+        Picture::from_rgb8(w, h, v).unwrap()
+    }
+
+    #[test]
+    fn flip_is_computed_for_failing_images_only_unless_told_all() {
+        use crate::metrics::flip_work;
+        let dir = tempfile::tempdir().unwrap();
+        let (w, h) = (120u32, 90u32);
+        let reference = textured(w, h);
+        let scene = manifest::parse(
+            "width = 120\nheight = 90\n[[scene]]\npath = \"s.ray\"\n",
+            dir.path(),
+        )
+        .unwrap()
+        .remove(0);
+        let reference = Reference {
+            scene,
+            picture: reference.clone(),
+            from_cache: true,
+            warnings: Vec::new(),
+            thumbnail: String::new(),
+            cache_key: String::new(),
+            suspects_from_cache: None,
+        };
+        let r = &reference.picture;
+        // A copy; one level of noise everywhere (passes); a wrong patch
+        // (fails, with differences in one place); everything a level and
+        // a half off (fails everywhere).
+        let mut noisy = r.clone();
+        for v in noisy.rgb8.iter_mut().step_by(7) {
+            *v = v.saturating_add(1);
+        }
+        let mut patch = r.clone();
+        for y in 40..60 {
+            for x in 50..80 {
+                patch.rgb8[3 * (y * w as usize + x)] ^= 0x80;
+            }
+        }
+        let mut off = r.clone();
+        for v in off.rgb8.iter_mut() {
+            *v = v.saturating_add(9);
+        }
+        let pictures = [
+            ("copy", r),
+            ("noisy", &noisy),
+            ("patch", &patch),
+            ("off", &off),
+        ];
+        for (name, p) in pictures {
+            let folder = dir.path().join("subs").join(name);
+            fs::create_dir_all(&folder).unwrap();
+            let mut png = Vec::new();
+            image::ImageEncoder::write_image(
+                image::codecs::png::PngEncoder::new(&mut png),
+                &p.rgb8,
+                w,
+                h,
+                image::ExtendedColorType::Rgb8,
+            )
+            .unwrap();
+            fs::write(folder.join("s.png"), png).unwrap();
+        }
+        let root = dir.path().join("subs");
+        let students = students(&root).unwrap();
+        let student = |name: &str| students.iter().find(|s| s.name == name).unwrap();
+        let pixels = (w * h) as usize;
+        for flip in [FlipCells::Failing, FlipCells::All] {
+            let run = |name| flip_work(|| grade_cell(student(name), &root, &reference, flip));
+            // Identical: ꟻLIP 0, known without nv-flip; no heatmap.
+            let (c, work) = run("copy");
+            assert_eq!(c.outcome, Outcome::Pass);
+            assert_eq!(c.metrics.unwrap().flip, Some(0.0));
+            assert!(c.thumbnails.identical && c.thumbnails.heatmap.is_none());
+            assert_eq!(work, (0, 0));
+            // Passing but not identical: computed only when told all.
+            let (c, work) = run("noisy");
+            assert_eq!(c.outcome, Outcome::Pass);
+            let m = c.metrics.unwrap();
+            if flip == FlipCells::All {
+                assert_eq!(work, (1, pixels));
+                let expected = crate::metrics::compare(r, &noisy, 2).unwrap().metrics.flip;
+                assert_eq!(m.flip, expected);
+                assert!(m.flip.unwrap() > 0.0);
+                assert!(c.thumbnails.heatmap.is_some());
+            } else {
+                assert_eq!(work, (0, 0));
+                assert_eq!(m.flip, None);
+                assert!(c.thumbnails.heatmap.is_none() && c.thumbnails.submission.is_some());
+            }
+            // Failing: always computed, the patch on a crop of the picture,
+            // with the whole picture's value.
+            let (c, (calls, computed)) = run("patch");
+            assert_eq!(c.outcome, Outcome::Differs);
+            assert!(
+                calls >= 1 && computed < pixels,
+                "{calls} calls, {computed} pixels"
+            );
+            let expected = crate::metrics::compare(r, &patch, 2).unwrap().metrics.flip;
+            assert_eq!(c.metrics.unwrap().flip, expected);
+            assert!(expected.unwrap() > 0.0 && c.thumbnails.heatmap.is_some());
+            let (c, work) = run("off");
+            assert_eq!(c.outcome, Outcome::Differs);
+            assert_eq!(work, (1, pixels));
+            assert!(c.metrics.unwrap().flip.unwrap() > 0.0);
+        }
     }
 
     #[test]

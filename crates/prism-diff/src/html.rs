@@ -88,7 +88,14 @@ pub fn report(g: &Grades) -> String {
     }
     out.push_str("</tbody></table>\n");
 
-    out.push_str("<h2>Images</h2>\n<table class=\"sortable\" id=\"cells\"><thead><tr>");
+    out.push_str("<h2>Images</h2>\n");
+    if g.cells
+        .iter()
+        .any(|c| c.metrics.as_ref().is_some_and(|m| m.flip.is_none()))
+    {
+        out.push_str(NOT_COMPUTED_LEGEND);
+    }
+    out.push_str("<table class=\"sortable\" id=\"cells\"><thead><tr>");
     for h in [
         "student",
         "scene",
@@ -147,7 +154,7 @@ fn cell_row(out: &mut String, c: &Cell, reference: usize) {
             let p = if o.psnr.is_finite() { o.psnr } else { 1e9 };
             let _ = write!(
                 out,
-                "<td data-v=\"{}\">{}</td><td data-v=\"{}\">{:.3}</td><td data-v=\"{}\">{}</td><td data-v=\"{p}\">{}</td><td data-v=\"{}\">{:.4}</td><td data-v=\"{}\">{:.4}</td>",
+                "<td data-v=\"{}\">{}</td><td data-v=\"{}\">{:.3}</td><td data-v=\"{}\">{}</td><td data-v=\"{p}\">{}</td><td data-v=\"{}\">{:.4}</td>{}",
                 o.within,
                 percent(o.within),
                 o.mean,
@@ -157,8 +164,11 @@ fn cell_row(out: &mut String, c: &Cell, reference: usize) {
                 psnr(o.psnr),
                 o.ssim,
                 o.ssim,
-                m.flip,
-                m.flip
+                match m.flip {
+                    Some(f) => format!("<td data-v=\"{f}\">{f:.4}</td>"),
+                    // Not computed sorts below every computed value.
+                    None => format!("<td class=\"none\" data-v=\"-1\" title=\"{NOT_COMPUTED_TITLE}\">—</td>"),
+                }
             );
         }
         // Uncompared cells sort below every compared one.
@@ -190,9 +200,22 @@ fn cell_row(out: &mut String, c: &Cell, reference: usize) {
             let _ = writeln!(out, "<td><img alt=\"heatmap\" src=\"{uri}\"></td></tr>");
         }
         (None, true) => out.push_str("<td class=\"none\">identical</td></tr>\n"),
+        (None, false) if c.metrics.as_ref().is_some_and(|m| m.flip.is_none()) => {
+            let _ = writeln!(
+                out,
+                "<td class=\"none\" title=\"{NOT_COMPUTED_TITLE}\">—</td></tr>"
+            );
+        }
         (None, false) => out.push_str("<td class=\"none\">–</td></tr>\n"),
     }
 }
+
+/// The tooltip of a FLIP or heatmap cell left empty.
+const NOT_COMPUTED_TITLE: &str =
+    "not computed: the image passes; prism grade --flip all computes FLIP for every image";
+
+/// The line above the images' table when some FLIP values were not computed.
+const NOT_COMPUTED_LEGEND: &str = "<p id=\"flip-legend\">— in FLIP and heatmap: <b>not computed</b>. The image passes, and ꟻLIP (the costliest number, which does not decide a grade) is computed only for images that fail; <code>prism grade --flip all</code> computes it for every image.</p>\n";
 
 /// Text for HTML, attributes included.
 fn esc(s: &str) -> String {

@@ -76,7 +76,12 @@ impl DiffReport {
             out.push_str(&row(name, c));
         }
         out.push_str(&row("all", &m.overall));
-        let _ = writeln!(out, "FLIP  {:.4}", m.flip);
+        match m.flip {
+            Some(f) => {
+                let _ = writeln!(out, "FLIP  {f:.4}");
+            }
+            None => out.push_str("FLIP  not computed\n"),
+        }
         let pixels = m.width as u64 * m.height as u64;
         let _ = writeln!(
             out,

@@ -10,14 +10,16 @@
 //! object-id AOV, by the directive (file:line) of each object.
 
 use crate::attribute::storage_mistakes;
+use crate::picture::Picture;
 use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
 use prism_core::reader::LoadOptions;
 use prism_core::render::{Aov, Control, Term, TermChange};
 use prism_core::scene::{Color, Scene};
 use prism_core::Error;
+use std::path::Path;
 
 /// An image the student's tracer might have made, and what would make it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Suspect {
     /// The change, as a sentence ends: "with the specular term removed".
     pub change: String,
@@ -27,7 +29,7 @@ pub struct Suspect {
 
 /// The reference render, what can be changed about it, and the objects
 /// behind its pixels.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Suspects {
     /// Image width.
     pub width: u32,
@@ -167,12 +169,7 @@ impl Suspects {
             }
         }
         let reference = reference_rgb8;
-        for m in storage_mistakes(&reference, width as usize, height as usize) {
-            suspects.push(Suspect {
-                change: format!("{} ({})", m.change, m.advice),
-                rgb8: m.rgb8,
-            });
-        }
+        suspects.extend(storage_suspects(&reference, width, height));
         Ok(Suspects {
             width,
             height,
@@ -256,6 +253,158 @@ impl Suspects {
     }
 }
 
+/// The suspects made from the reference's pixels alone (no render): the
+/// storage mistakes, last in the list.
+fn storage_suspects(reference: &[u8], width: u32, height: u32) -> impl Iterator<Item = Suspect> {
+    storage_mistakes(reference, width as usize, height as usize)
+        .into_iter()
+        .map(|m| Suspect {
+            change: format!("{} ({})", m.change, m.advice),
+            rgb8: m.rgb8,
+        })
+}
+
+/// The first bytes of [`Suspects::to_bytes`].
+const MAGIC: &[u8] = b"prism suspects 1\n";
+
+impl Suspects {
+    /// The suspects as bytes, for `prism grade`'s cache: the pictures
+    /// rendered (the reference and each changed render, as PNG), the object
+    /// of each pixel (run-length coded) and the objects' names. The
+    /// storage mistakes are not stored: [`Suspects::from_bytes`] makes them
+    /// again from the reference.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        // The storage mistakes come last (`new` and `from_bytes` put them
+        // there); their number does not depend on the picture.
+        let storage = storage_mistakes(&[], 0, 0).len();
+        let rendered = &self.suspects[..self.suspects.len().saturating_sub(storage)];
+        let mut out = MAGIC.to_vec();
+        let u32s = |out: &mut Vec<u8>, v: u32| out.extend_from_slice(&v.to_le_bytes());
+        let blob = |out: &mut Vec<u8>, b: &[u8]| {
+            u32s(out, b.len() as u32);
+            out.extend_from_slice(b);
+        };
+        u32s(&mut out, self.width);
+        u32s(&mut out, self.height);
+        blob(&mut out, &png(&self.reference, self.width, self.height));
+        let mut runs: Vec<(u32, u32)> = Vec::new();
+        for o in &self.objects {
+            let v = o.map_or(0, |o| o + 1);
+            match runs.last_mut() {
+                Some((last, n)) if *last == v => *n += 1,
+                _ => runs.push((v, 1)),
+            }
+        }
+        u32s(&mut out, runs.len() as u32);
+        for (v, n) in runs {
+            u32s(&mut out, v);
+            u32s(&mut out, n);
+        }
+        u32s(&mut out, self.names.len() as u32);
+        for n in &self.names {
+            blob(&mut out, n.as_bytes());
+        }
+        u32s(&mut out, rendered.len() as u32);
+        for s in rendered {
+            blob(&mut out, s.change.as_bytes());
+            blob(&mut out, &png(&s.rgb8, self.width, self.height));
+        }
+        out
+    }
+
+    /// The suspects stored by [`Suspects::to_bytes`]; `None` for anything
+    /// else (another version, a truncated or damaged file), never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Option<Suspects> {
+        let mut r = Reader(bytes.strip_prefix(MAGIC)?);
+        let (width, height) = (r.u32()?, r.u32()?);
+        let pixels = (width as usize).checked_mul(height as usize)?;
+        let reference = r.picture(width, height)?;
+        let mut objects = Vec::with_capacity(pixels);
+        for _ in 0..r.u32()? {
+            let (v, n) = (r.u32()?, r.u32()? as usize);
+            if n > pixels - objects.len() {
+                return None;
+            }
+            objects.extend(std::iter::repeat_n(v.checked_sub(1), n));
+        }
+        if objects.len() != pixels {
+            return None;
+        }
+        let names = (0..r.u32()?)
+            .map(|_| r.text())
+            .collect::<Option<Vec<_>>>()?;
+        let mut suspects = (0..r.u32()?)
+            .map(|_| {
+                Some(Suspect {
+                    change: r.text()?,
+                    rgb8: r.picture(width, height)?,
+                })
+            })
+            .collect::<Option<Vec<_>>>()?;
+        if !r.0.is_empty() {
+            return None;
+        }
+        suspects.extend(storage_suspects(&reference, width, height));
+        Some(Suspects {
+            width,
+            height,
+            reference,
+            objects,
+            names,
+            suspects,
+        })
+    }
+}
+
+/// Fields of [`Suspects::to_bytes`] read in turn.
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    fn u32(&mut self) -> Option<u32> {
+        let (v, rest) = self.0.split_first_chunk::<4>()?;
+        self.0 = rest;
+        Some(u32::from_le_bytes(*v))
+    }
+
+    fn blob(&mut self) -> Option<&'a [u8]> {
+        let n = self.u32()? as usize;
+        (n <= self.0.len()).then(|| {
+            let (b, rest) = self.0.split_at(n);
+            self.0 = rest;
+            b
+        })
+    }
+
+    fn text(&mut self) -> Option<String> {
+        String::from_utf8(self.blob()?.to_vec()).ok()
+    }
+
+    /// A PNG of exactly `width × height`.
+    fn picture(&mut self, width: u32, height: u32) -> Option<Vec<u8>> {
+        let p = Picture::decode(self.blob()?, Path::new("suspects.png")).ok()?;
+        ((p.width, p.height) == (width, height)).then_some(p.rgb8)
+    }
+}
+
+/// An 8-bit RGB picture as a PNG, compressed fast: the cache's format.
+fn png(rgb8: &[u8], width: u32, height: u32) -> Vec<u8> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    );
+    // Writing to memory fails only for a wrong length, which none has.
+    let _ = image::ImageEncoder::write_image(
+        encoder,
+        rgb8,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+    );
+    out
+}
+
 /// The scene as loaded, before the world is built (its meshes intact), so
 /// changed copies can be built.
 fn load(input: &SceneInput, settings: &RenderSettings) -> Result<Scene, Error> {
@@ -282,5 +431,49 @@ mod tests {
         assert_eq!(f.within, 0.5);
         assert!((f.mean - 2.0).abs() < 1e-12);
         assert_eq!(fit(&a, &a, 0).within, 1.0);
+    }
+
+    #[test]
+    fn suspects_survive_the_cache_format() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("two.ray");
+        std::fs::write(
+            &path,
+            "#camera 0 0 5 0 0 -1 0 1 0 0.5\n#light_num 1\n#light_dir 1 0.9 0.8 1 -1 -1\n\
+             #material_num 2\n\
+             #material 0 0 0 .1 .05 .02 .8 .4 .1 .5 .5 .5 20 0 0 0 1 -1 !m!\n\
+             #material 0 0 0 .02 .05 .1 .1 .5 .8 0 0 0 1 0 0 0 1 -1 !m!\n\
+             #shape_sphere 0 0.4 0.3 0 0.9\n#shape_sphere 1 -0.9 -0.7 0.5 0.4\n",
+        )
+        .unwrap();
+        let settings = RenderSettings {
+            width: Some(24),
+            height: Some(18),
+            ..RenderSettings::default()
+        };
+        let s = Suspects::new(&SceneInput::path(&path), &settings).unwrap();
+        // Rendered suspects besides the storage mistakes, two objects and
+        // the background: every part of the format is exercised.
+        let storage = storage_mistakes(&[], 0, 0).len();
+        assert!(s.suspects.len() > storage + 3, "{}", s.suspects.len());
+        assert_eq!(s.names.len(), 2);
+        assert!(s.objects.contains(&None) && s.objects.contains(&Some(1)));
+        let bytes = s.to_bytes();
+        assert_eq!(Suspects::from_bytes(&bytes).as_ref(), Some(&s));
+        // Damage is refused, never a panic: every truncation, a byte
+        // changed in the header, another version.
+        for n in (0..bytes.len())
+            .step_by(5)
+            .chain(bytes.len() - 3..bytes.len())
+        {
+            assert_eq!(Suspects::from_bytes(&bytes[..n]), None, "{n} bytes");
+        }
+        let mut wider = bytes.clone();
+        wider[MAGIC.len()] ^= 1;
+        assert_eq!(Suspects::from_bytes(&wider), None);
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert_eq!(Suspects::from_bytes(&longer), None);
+        assert_eq!(Suspects::from_bytes(b"prism suspects 2\n"), None);
     }
 }

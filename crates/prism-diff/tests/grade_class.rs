@@ -6,7 +6,7 @@
 use prism_core::pipeline::{render_scene, RenderSettings, SceneInput};
 use prism_core::render::output::{encode, FileFormat};
 use prism_core::render::{Control, Film};
-use prism_diff::grade::{self, GradeOptions, Outcome};
+use prism_diff::grade::{self, FlipCells, GradeOptions, Outcome};
 use prism_diff::html;
 use std::fs;
 use std::path::Path;
@@ -162,11 +162,25 @@ fn a_class_of_thirty_with_planted_faults() {
     let options = GradeOptions {
         threads: Some(2),
         cache_dir: root.join("cache"),
+        flip: FlipCells::Failing,
     };
     let g = grade::grade(&root.join("class.toml"), &subs, &options).unwrap();
     assert_eq!(g.students.len(), 30);
     assert_eq!(g.cells.len(), 90);
     assert!(g.references.iter().all(|r| !r.from_cache));
+    // The attribution's renders, for the two scenes with differing images
+    // ("lit" has none), rendered and cached beside the references.
+    let suspects = |g: &grade::Grades| -> Vec<Option<bool>> {
+        g.references.iter().map(|r| r.suspects_from_cache).collect()
+    };
+    assert_eq!(suspects(&g), [Some(false), Some(false), None]);
+    let cached_suspects: Vec<_> = fs::read_dir(root.join("cache"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "suspects"))
+        .collect();
+    assert_eq!(cached_suspects.len(), 2, "{cached_suspects:?}");
 
     let cell = |s: usize, scene: &str| {
         g.cells
@@ -223,6 +237,12 @@ fn a_class_of_thirty_with_planted_faults() {
     for (s, scene, outcome, reason, attribution) in faults {
         let c = cell(s, scene);
         assert_eq!(c.outcome, outcome, "s{s} {scene}: {c:?}");
+        // A failing image that was compared gets ꟻLIP and its heatmap.
+        if outcome == Outcome::Differs {
+            let flip = c.metrics.as_ref().unwrap().flip.unwrap();
+            assert!(flip > 0.0, "s{s} {scene}: {flip}");
+            assert!(c.thumbnails.heatmap.is_some());
+        }
         assert_eq!(c.points, 0.0);
         let r = c.reason.as_deref().unwrap_or_default();
         assert!(r.starts_with(reason), "s{s} {scene}: {r}");
@@ -259,10 +279,14 @@ fn a_class_of_thirty_with_planted_faults() {
         let m = c.metrics.as_ref().unwrap();
         if (15..20).any(|s| c.student == format!("s{s:02}")) {
             assert!(!c.thumbnails.identical && m.overall.max == 1, "{m:?}");
-            assert!(c.thumbnails.heatmap.is_some());
+            // Passing, so ꟻLIP is not computed by default: no number, no
+            // heatmap.
+            assert_eq!(m.flip, None);
+            assert!(c.thumbnails.heatmap.is_none());
         } else {
             assert!(c.thumbnails.identical, "{} {}", c.student, c.scene);
             assert!(m.overall.psnr.is_infinite());
+            assert_eq!(m.flip, Some(0.0));
         }
     }
     assert_eq!(g.total("s00"), (30.0, 30.0));
@@ -279,14 +303,90 @@ fn a_class_of_thirty_with_planted_faults() {
         "{csv}"
     );
     assert!(csv.contains("\ns24,left,wrong size,0,10,,,,,,,"), "{csv}");
+    // The noisy passing images say so, in words, where ꟻLIP would be.
+    let noisy = csv
+        .lines()
+        .find(|l| l.starts_with("s15,two,pass,"))
+        .unwrap();
+    assert_eq!(
+        noisy.split(',').nth(10),
+        Some(grade::NOT_COMPUTED),
+        "{noisy}"
+    );
+    let copy = csv
+        .lines()
+        .find(|l| l.starts_with("s00,two,pass,"))
+        .unwrap();
+    assert_eq!(copy.split(',').nth(10), Some("0.000000"), "{copy}");
     let page = html::report(&g);
     assert_eq!(page.matches("<tr class=\"fail\">").count(), 8);
     assert_eq!(page.matches("<tr class=\"pass\">").count(), 82);
+    assert!(page.contains("id=\"flip-legend\""));
+    // Five noisy students × three scenes: FLIP and heatmap both "—"; a
+    // heatmap for each of the four compared failing images only.
+    assert_eq!(page.matches(">—</td>").count(), 2 * 15);
+    assert_eq!(page.matches("alt=\"heatmap\"").count(), 4);
+
+    // `--flip all`: the same grades, and the noisy images get their ꟻLIP
+    // and heatmap (small: one level of noise).
+    let all = grade::grade(
+        &root.join("class.toml"),
+        &subs,
+        &GradeOptions {
+            flip: FlipCells::All,
+            ..options.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(suspects(&all), [Some(true), Some(true), None]);
+    let mut computed = 0;
+    for (c, d) in g.cells.iter().zip(&all.cells) {
+        assert_eq!(
+            (&c.student, &c.scene, c.outcome, &c.attribution),
+            (&d.student, &d.scene, d.outcome, &d.attribution)
+        );
+        let (m, n) = (c.metrics.as_ref(), d.metrics.as_ref());
+        assert_eq!(m.map(|m| m.overall), n.map(|n| n.overall));
+        match m.map(|m| m.flip) {
+            Some(None) => {
+                let f = n.unwrap().flip.unwrap();
+                assert!(f > 0.0 && f < 0.05, "{f}");
+                assert!(d.thumbnails.heatmap.is_some());
+                computed += 1;
+            }
+            _ => assert_eq!(m.map(|m| m.flip), n.map(|n| n.flip)),
+        }
+    }
+    assert_eq!(computed, 15);
+    let all_csv = grade::csv(&all);
+    assert!(!all_csv.contains(grade::NOT_COMPUTED));
+    let noisy = all_csv
+        .lines()
+        .find(|l| l.starts_with("s15,two,pass,"))
+        .unwrap();
+    let f: f64 = noisy.split(',').nth(10).unwrap().parse().unwrap();
+    assert!(f > 0.0 && f < 0.05, "{noisy}");
+    let all_page = html::report(&all);
+    assert!(!all_page.contains("id=\"flip-legend\""));
+    assert_eq!(all_page.matches(">—</td>").count(), 0);
+    assert_eq!(all_page.matches("alt=\"heatmap\"").count(), 4 + 15);
 
     // Again: every reference from the cache, the same outcomes.
     let again = grade::grade(&root.join("class.toml"), &subs, &options).unwrap();
     assert!(again.references.iter().all(|r| r.from_cache));
+    assert_eq!(suspects(&again), [Some(true), Some(true), None]);
     assert_eq!(grade::csv(&again), csv);
+    // A damaged cache of the attribution's renders is rendered anew (and
+    // mended), with the same attributions.
+    for p in &cached_suspects {
+        let bytes = fs::read(p).unwrap();
+        fs::write(p, &bytes[..bytes.len() / 2]).unwrap();
+    }
+    let mended = grade::grade(&root.join("class.toml"), &subs, &options).unwrap();
+    assert_eq!(suspects(&mended), [Some(false), Some(false), None]);
+    assert_eq!(grade::csv(&mended), csv);
+    let again = grade::grade(&root.join("class.toml"), &subs, &options).unwrap();
+    assert_eq!(suspects(&again), [Some(true), Some(true), None]);
     // A changed scene renders anew.
     fs::write(
         root.join("lit.ray"),

@@ -200,10 +200,26 @@ pub struct GradeArgs {
     pub manifest: PathBuf,
     /// The submissions: one folder per student, images named after the scenes.
     pub submissions: PathBuf,
-    /// Where grades.csv, totals.csv, report.html and the reference cache go.
+    /// Where grades.csv, totals.csv, report.html and the cache of renders go.
     #[arg(short, long, default_value = "grades")]
     pub output: PathBuf,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Which images get FLIP and its heatmap: `failing` (the default) only
+    /// those that fail, where the grader needs to see why; a passing
+    /// image's FLIP is then "not computed" in grades.csv and "—" in the
+    /// report (FLIP costs more than everything else and decides no grade).
+    /// `all`: every image that differs from the reference.
+    #[arg(long, value_enum, default_value_t = FlipArg::Failing)]
+    pub flip: FlipArg,
+}
+
+/// `prism grade --flip`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FlipArg {
+    /// Only images that fail.
+    Failing,
+    /// Every compared image.
+    All,
 }

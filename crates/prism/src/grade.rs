@@ -2,7 +2,7 @@
 
 use crate::cli::GradeArgs;
 use crate::Failure;
-use prism_diff::grade::{self, GradeError, GradeOptions, Outcome};
+use prism_diff::grade::{self, FlipCells, GradeError, GradeOptions, Outcome};
 use prism_diff::html;
 use std::time::Instant;
 
@@ -14,6 +14,10 @@ pub fn run(args: &GradeArgs) -> Result<(), Failure> {
     let options = GradeOptions {
         threads: args.threads,
         cache_dir: out.join("cache"),
+        flip: match args.flip {
+            crate::cli::FlipArg::Failing => FlipCells::Failing,
+            crate::cli::FlipArg::All => FlipCells::All,
+        },
     };
     let grades =
         grade::grade(&args.manifest, &args.submissions, &options).map_err(|e| match e {
@@ -53,8 +57,13 @@ pub fn run(args: &GradeArgs) -> Result<(), Failure> {
         .filter(|c| c.outcome == Outcome::Pass)
         .count();
     let rendered = grades.references.iter().filter(|r| !r.from_cache).count();
+    let suspects = |from_cache| {
+        (grades.references.iter())
+            .filter(|r| r.suspects_from_cache == Some(from_cache))
+            .count()
+    };
     crate::stdio::errln!(
-        "{}: {} students × {} scenes, {} of {} images pass; {} references rendered, {} from the cache; {:.2} s",
+        "{}: {} students × {} scenes, {} of {} images pass; {} references rendered, {} from the cache; attribution renders of {} scenes made, {} from the cache; {:.2} s",
         out.display(),
         grades.students.len(),
         grades.references.len(),
@@ -62,6 +71,8 @@ pub fn run(args: &GradeArgs) -> Result<(), Failure> {
         grades.cells.len(),
         rendered,
         grades.references.len() - rendered,
+        suspects(false),
+        suspects(true),
         started.elapsed().as_secs_f64()
     );
     Ok(())

@@ -299,3 +299,78 @@ fn grade_writes_the_grades_and_reports_broken_scenes_before_grading() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("nobody: cannot list"), "{}", stderr(&o));
 }
+
+#[test]
+fn grade_computes_flip_for_failing_images_unless_told_all() {
+    let d = temp_dir("grade-flip");
+    let dir = d.path();
+    std::fs::write(dir.join("ball.ray"), SPHERE).unwrap();
+    std::fs::write(
+        dir.join("class.toml"),
+        "width = 32\nheight = 24\n[[scene]]\npath = \"ball.ray\"\n",
+    )
+    .unwrap();
+    let o = prism(
+        &[
+            "render", "ball.ray", "-o", "ball.ppm", "--width", "32", "--height", "24", "-q",
+        ],
+        dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = std::fs::read(dir.join("ball.ppm")).unwrap();
+    let pixels = reference.len() - 3 * 32 * 24;
+    // ann: a copy; ben: one level of noise on every fifth sample (passes);
+    // cat: everything 40 levels brighter (fails).
+    for (student, change) in [("ann", 0u8), ("ben", 1), ("cat", 40)] {
+        let mut bytes = reference.clone();
+        for (i, v) in bytes[pixels..].iter_mut().enumerate() {
+            if change == 40 || (change == 1 && i % 5 == 0) {
+                *v = v.saturating_add(change);
+            }
+        }
+        std::fs::create_dir_all(dir.join("subs").join(student)).unwrap();
+        std::fs::write(dir.join("subs").join(student).join("ball.ppm"), bytes).unwrap();
+    }
+    let flip_column = |out: &str| -> Vec<String> {
+        let csv = std::fs::read_to_string(dir.join(out).join("grades.csv")).unwrap();
+        assert!(csv.starts_with(
+            "student,scene,result,points,max_points,within,mean,max,psnr_db,ssim,flip,"
+        ));
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{} {} {}", f[0], f[2], f[10])
+            })
+            .collect()
+    };
+    let o = prism(&["grade", "class.toml", "subs", "-o", "failing"], dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rows = flip_column("failing");
+    assert_eq!(rows[0], "ann pass 0.000000");
+    assert_eq!(rows[1], "ben pass not computed");
+    assert!(rows[2].starts_with("cat differs 0."), "{rows:?}");
+    let page = std::fs::read_to_string(dir.join("failing/report.html")).unwrap();
+    assert!(page.contains("id=\"flip-legend\""));
+    assert_eq!(page.matches("alt=\"heatmap\"").count(), 1);
+
+    let o = prism(
+        &["grade", "class.toml", "subs", "-o", "all", "--flip", "all"],
+        dir,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let all = flip_column("all");
+    assert_eq!((&all[0], &all[2]), (&rows[0], &rows[2]));
+    let ben: f64 = all[1].strip_prefix("ben pass ").unwrap().parse().unwrap();
+    assert!(ben > 0.0 && ben < 0.05, "{all:?}");
+    let page = std::fs::read_to_string(dir.join("all/report.html")).unwrap();
+    assert!(!page.contains("id=\"flip-legend\""));
+    assert_eq!(page.matches("alt=\"heatmap\"").count(), 2);
+
+    let o = prism(&["grade", "class.toml", "subs", "--flip", "some"], dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = prism(&["grade", "--help"], dir);
+    let help = stdout(&o);
+    assert!(help.contains("--flip <FLIP>"), "{help}");
+    assert!(help.contains("not computed"), "{help}");
+}

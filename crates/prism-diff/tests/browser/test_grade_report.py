@@ -112,6 +112,16 @@ def test_report_renders_and_sorts(tmp_path):
             assert by_cell[("cleo", "shifted")][0] == "missing"
             assert by_cell[("dev", "pair")][0] == "unreadable"
             assert by_cell[("eli", "pair")][0] == "pass"
+            # eli's images pass without being identical: their FLIP and
+            # heatmap are not computed by default, and the page says so.
+            flip = page.eval_on_selector_all(
+                "#cells tbody tr", "rs => rs.map(r => [r.cells[0].textContent, r.cells[9].textContent,"
+                                   " r.cells[9].title, r.cells[14].textContent])")
+            eli = [f for f in flip if f[0] == "eli"]
+            assert len(eli) == 2 and all(f[1] == "—" and f[3] == "—" for f in eli), flip
+            assert all("not computed" in f[2] for f in eli), eli
+            assert [f[1] for f in flip if f[0] == "ben"][0] not in ("—", "–"), flip
+            assert page.locator("#flip-legend").is_visible()
             page.screenshot(path=str(shot), full_page=True)
 
             # Sorting: the student column descending after two clicks...
