@@ -18,7 +18,7 @@
 //!
 //! ꟻLIP, [`heatmap`], [`grade`] and [`html`] need the `flip` feature (on by
 //! default; its C++ does not build for WebAssembly). Without it ꟻLIP is not
-//! computed: [`Metrics::flip`] is NaN unless the pictures are identical.
+//! computed: [`Metrics::flip`] is `None`.
 
 #![deny(missing_docs)]
 
