@@ -668,7 +668,7 @@ fn cut(rgb8: &[u8], w: usize, rect: Rect) -> Vec<u8> {
 /// NVIDIA's reference code. The sizes were checked by the callers, so the
 /// crate's size assertions cannot fire.
 fn flip_map_whole(w: u32, h: u32, a: &[u8], b: &[u8]) -> Vec<f32> {
-    #[cfg(test)]
+    #[cfg(all(test, feature = "flip"))]
     FLIP_WORK.with(|c| {
         let (calls, pixels) = c.get();
         c.set((calls + 1, pixels + w as usize * h as usize));
@@ -688,14 +688,14 @@ fn flip_map_whole(w: u32, h: u32, a: &[u8], b: &[u8]) -> Vec<f32> {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "flip"))]
 thread_local! {
     /// The calls into nv-flip on this thread and the pixels they computed.
     static FLIP_WORK: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
 }
 
 /// What the nv-flip calls of `f` on this thread came to: (calls, pixels).
-#[cfg(test)]
+#[cfg(all(test, feature = "flip"))]
 pub(crate) fn flip_work<T>(f: impl FnOnce() -> T) -> (T, (usize, usize)) {
     let before = FLIP_WORK.with(|c| c.get());
     let out = f();
@@ -742,7 +742,13 @@ mod tests {
         }
         assert_eq!(m.overall.within, 1.0);
         assert_eq!(m.differing_pixels, 0);
-        assert_eq!(m.flip, Some(0.0));
+        // Without the `flip` feature ꟻLIP is never computed.
+        let flip = if cfg!(feature = "flip") {
+            Some(0.0)
+        } else {
+            None
+        };
+        assert_eq!(m.flip, flip);
         let json = serde_json::to_value(&m).unwrap();
         assert_eq!(json["overall"]["psnr_db"], serde_json::Value::Null);
         // The shortcut for equal pictures gives what the sums give.
@@ -893,8 +899,12 @@ mod tests {
         let m0 = compare(&a, &b, 0).unwrap().metrics;
         assert_eq!(m0.overall.within, 0.0);
         assert_eq!(m0.differing_pixels, 16 * 12);
-        let flip = m.flip.unwrap();
-        assert!(flip > 0.0 && flip < 0.05, "{flip}");
+        if cfg!(feature = "flip") {
+            let flip = m.flip.unwrap();
+            assert!(flip > 0.0 && flip < 0.05, "{flip}");
+        } else {
+            assert_eq!(m.flip, None);
+        }
     }
 
     #[test]
@@ -935,6 +945,9 @@ mod tests {
         );
         assert!(m.agree(0.99) && !m.agree(0.995));
         // The error map is largest at the bad pixel.
+        if !cfg!(feature = "flip") {
+            return;
+        }
         let c = compare(&a, &b, 2).unwrap();
         let worst = (0..100)
             .max_by(|&p, &q| c.flip_map[p].total_cmp(&c.flip_map[q]))
@@ -962,7 +975,9 @@ mod tests {
         assert!(close(m.overall.mean, 100.0, 1e-12));
         // MSE (2·150²)/3 = 15000: 10·log10(65025/15000) = 6.36989 dB.
         assert!(close(m.overall.psnr, 6.369_891, 1e-5), "{}", m.overall.psnr);
-        assert!(m.flip.unwrap() > 0.3, "{:?}", m.flip);
+        if cfg!(feature = "flip") {
+            assert!(m.flip.unwrap() > 0.3, "{:?}", m.flip);
+        }
     }
 
     #[test]
@@ -972,6 +987,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn flip_matches_the_reference_tools_mean_on_its_test_pair() {
         // NVIDIA's ꟻLIP tool gives a mean of 0.133285 for this pair (the
         // value the nv-flip crate's own test checks against the tool).
@@ -1022,11 +1038,13 @@ mod tests {
         b
     }
 
+    #[cfg(feature = "flip")]
     fn whole(a: &Picture, b: &Picture) -> Vec<f32> {
         flip_map_whole(a.width, a.height, &a.rgb8, &b.rgb8)
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn flip_reaches_exactly_its_radius() {
         // One pixel changed on grey, computed on the whole picture: the map
         // is nonzero on the (2R + 1)² square around it and 0 everywhere
@@ -1050,6 +1068,7 @@ mod tests {
     /// The cropped map equals the whole picture's bit for bit, and so does
     /// the mean; `cropped` says whether crops were used (rather than the
     /// whole picture, when differences are everywhere).
+    #[cfg(feature = "flip")]
     fn check_cropped(a: &Picture, b: &Picture, cropped: bool) {
         let (w, h) = (a.width as usize, a.height as usize);
         assert_eq!(
@@ -1061,6 +1080,7 @@ mod tests {
 
     /// `flip_map` equals the whole picture's map bit for bit; `cropped`:
     /// computed on crops (or the whole picture once).
+    #[cfg(feature = "flip")]
     fn check_flip_map(a: &Picture, b: &Picture, cropped: bool) {
         let (w, h) = (a.width as usize, a.height as usize);
         let expected = whole(a, b);
@@ -1087,6 +1107,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn cropped_flip_equals_the_whole_picture_for_a_local_difference() {
         // A wrong 23×17 patch inside the picture, one at a corner, one on
         // an edge.
@@ -1105,6 +1126,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn cropped_flip_equals_the_whole_picture_for_scattered_differences() {
         // Single pixels far apart and close together, at the corners, on
         // the edges, on tile boundaries (multiples of 32) and just off
@@ -1151,6 +1173,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn differences_everywhere_compute_the_whole_picture() {
         // One level on every seventh sample, as the grading benchmark's
         // noisy class: every tile differs, so one whole-picture call.
@@ -1173,6 +1196,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn cropped_flip_equals_the_whole_picture_for_random_clusters() {
         // Clusters of wrong pixels of random sizes at random places on a
         // picture whose sides are no multiple of the tile (partial tiles
@@ -1209,6 +1233,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "flip")]
     fn regions_hold_every_differing_pixel() {
         // Whatever the pattern, each differing pixel lies in a region (the
         // property the exactness rests on), tested on random patterns.
