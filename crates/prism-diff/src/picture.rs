@@ -116,6 +116,21 @@ impl Picture {
         })
     }
 
+    /// This picture's 8-bit values as a film whose quantisation gives them
+    /// back (`floor(255·v/255 + 0.5) = v`), so every format `prism render`
+    /// writes can hold the picture.
+    pub fn to_film(&self) -> Film {
+        Film {
+            width: self.width,
+            height: self.height,
+            pixels: self
+                .rgb8
+                .chunks_exact(3)
+                .map(|c| Color::new(c[0] as f32, c[1] as f32, c[2] as f32) / 255.0)
+                .collect(),
+        }
+    }
+
     /// The number of pixels.
     pub fn pixel_count(&self) -> usize {
         self.width as usize * self.height as usize
@@ -330,6 +345,15 @@ mod tests {
                 Color::new(0.25, 0.125, 0.0625),
             ],
         }
+    }
+
+    #[test]
+    fn the_film_quantises_back_to_every_level() {
+        let bytes: Vec<u8> = (0..=255u8).flat_map(|v| [v, 255 - v, v / 2]).collect();
+        let p = Picture::from_rgb8(256, 1, bytes.clone()).unwrap();
+        let film = p.to_film();
+        assert_eq!((film.width, film.height), (256, 1));
+        assert_eq!(film.to_rgb8(), bytes);
     }
 
     fn decoded(format: FileFormat, name: &str) -> Picture {

@@ -112,8 +112,6 @@ pub fn compare(
 mod tests {
     use super::*;
     use prism_core::render::output::{encode, FileFormat};
-    use prism_core::render::Film;
-    use prism_core::scene::Color;
 
     /// A picture with structure in every channel.
     fn gradient(w: u32, h: u32) -> Picture {
@@ -132,16 +130,7 @@ mod tests {
 
     /// The file of `p` in `format`, as `prism render` writes it.
     fn file(p: &Picture, format: FileFormat) -> Vec<u8> {
-        let film = Film {
-            width: p.width,
-            height: p.height,
-            pixels: p
-                .rgb8
-                .chunks_exact(3)
-                .map(|c| Color::new(c[0] as f32, c[1] as f32, c[2] as f32) / 255.0)
-                .collect(),
-        };
-        encode(&film, format).unwrap()
+        encode(&p.to_film(), format).unwrap()
     }
 
     /// The reference with a few pixels changed, one by a single level.

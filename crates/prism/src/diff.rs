@@ -6,8 +6,6 @@ use crate::cli::DiffArgs;
 use crate::write::Output;
 use crate::Failure;
 use prism_core::pipeline::SceneInput;
-use prism_core::render::Film;
-use prism_core::scene::Color;
 use prism_diff::attribute::attribute;
 use prism_diff::heatmap::{heatmap, side_by_side};
 use prism_diff::report::DiffReport;
@@ -97,7 +95,7 @@ pub fn run(args: &DiffArgs) -> Result<(), Failure> {
             .ok_or_else(|| Failure::Internal("the error map has the wrong size".into()))?;
         let picture = side_by_side(&[&a, &b, &map])
             .ok_or_else(|| Failure::Internal("cannot place the heatmap".into()))?;
-        out.write_image(&film(&picture))
+        out.write_image(&picture.to_film())
             .map_err(|e| Failure::Internal(format!("cannot write {}: {e}", path.display())))?;
     }
     if args.json {
@@ -112,34 +110,7 @@ pub fn run(args: &DiffArgs) -> Result<(), Failure> {
     }
 }
 
-/// An 8-bit picture as a film whose quantisation gives back its bytes
-/// (`floor(255·v/255 + 0.5) = v`), so every format `prism render` writes
-/// can hold the heatmap.
-fn film(p: &Picture) -> Film {
-    Film {
-        width: p.width,
-        height: p.height,
-        pixels: p
-            .rgb8
-            .chunks_exact(3)
-            .map(|c| Color::new(c[0] as f32, c[1] as f32, c[2] as f32) / 255.0)
-            .collect(),
-    }
-}
-
 fn bad(message: String) -> Failure {
     crate::stdio::errln!("prism: error: {message}");
     Failure::BadInput
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_film_quantises_back_to_every_level() {
-        let bytes: Vec<u8> = (0..=255u8).flat_map(|v| [v, 255 - v, v / 2]).collect();
-        let p = Picture::from_rgb8(256, 1, bytes.clone()).unwrap();
-        assert_eq!(film(&p).to_rgb8(), bytes);
-    }
 }
