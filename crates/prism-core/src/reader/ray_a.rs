@@ -25,7 +25,7 @@
 //! the vertex pool) is in `ray_ab.rs`.
 
 use super::builder::forward_textures::ForwardTextures;
-use super::builder::triangle_batch::TriangleBatch;
+use super::builder::group_stack::GroupStack;
 use super::lexer::{parse_number, Comments, Lexer, Token};
 use super::ray_ab::{
     camera, locate, read_light, FileMesh, CAMERA_LAYOUT, TRIANGLE_LAYOUT, VERTEX_LAYOUT,
@@ -35,8 +35,7 @@ use super::toolkit::values::{rgb, vec3};
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
-    AnimationId, Color, Format, Material, MaterialId, MeshId, Node, Shape, SubsceneId, TextureId,
-    Transform, Tri,
+    AnimationId, Color, Format, Material, MaterialId, Node, Shape, SubsceneId, TextureId, Transform,
 };
 use glam::{DMat4, DVec3};
 
@@ -135,7 +134,6 @@ struct Count {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum FrameKind {
-    Root,
     Group,
     Joint,
 }
@@ -144,47 +142,15 @@ impl FrameKind {
     fn begin(self) -> &'static str {
         match self {
             FrameKind::Joint => "#joint_begin",
-            _ => "#group_begin",
+            FrameKind::Group => "#group_begin",
         }
     }
 
     fn end(self) -> &'static str {
         match self {
             FrameKind::Joint => "#joint_end",
-            _ => "#group_end",
+            FrameKind::Group => "#group_end",
         }
-    }
-}
-
-/// An open group: its children so far and its triangles, which become one
-/// `Node::Triangles` at the place of the first of them.
-struct Frame {
-    kind: FrameKind,
-    transform: Transform,
-    open: Span,
-    children: Vec<Node>,
-    tris: TriangleBatch,
-}
-
-impl Frame {
-    fn new(kind: FrameKind, transform: Transform, open: Span) -> Frame {
-        Frame {
-            kind,
-            transform,
-            open,
-            children: Vec::new(),
-            tris: TriangleBatch::default(),
-        }
-    }
-
-    fn push_tri(&mut self, tri: Tri, origin: Span) {
-        self.tris.push(tri, origin, self.children.len());
-    }
-
-    fn into_children(self, mesh: Option<MeshId>) -> (Transform, Vec<Node>) {
-        let mut children = self.children;
-        self.tris.place(&mut children, mesh);
-        (self.transform, children)
     }
 }
 
@@ -208,8 +174,8 @@ struct Reader<'t, 'c> {
     ray_files: Vec<SubsceneId>,
     key_files: Vec<AnimationId>,
     mesh: FileMesh,
-    /// Open groups; `groups[0]` is the root.
-    groups: Vec<Frame>,
+    /// Open groups and joints, each with its transform.
+    groups: GroupStack<(FrameKind, Transform)>,
     first_shape: Option<Span>,
     camera_at: Option<Span>,
     background_at: Option<Span>,
@@ -236,11 +202,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             ray_files: Vec::new(),
             key_files: Vec::new(),
             mesh: FileMesh::default(),
-            groups: vec![Frame::new(
-                FrameKind::Root,
-                Transform::Static(DMat4::IDENTITY),
-                Span::new(file, 0, 0),
-            )],
+            groups: GroupStack::default(),
             first_shape: None,
             camera_at: None,
             background_at: None,
@@ -327,8 +289,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             "the {} reference parser stops reading at the first token that does not start with `#`",
             self.dialect.name()
         );
-        if let Some(open) = self.open_frame() {
-            let (kind, at) = (open.kind, open.open);
+        if let Some((kind, at)) = self.open_frame() {
             return Err(Diagnostic::error(
                 tok.span,
                 format!(
@@ -356,27 +317,21 @@ impl<'t, 'c> Reader<'t, 'c> {
         Ok(())
     }
 
-    /// The innermost open group or joint, if any.
-    fn open_frame(&self) -> Option<&Frame> {
-        self.groups.last().filter(|f| f.kind != FrameKind::Root)
-    }
-
-    fn current(&mut self) -> &mut Frame {
-        // `groups` always holds the root frame: `close` never pops it.
-        let last = self.groups.len() - 1;
-        &mut self.groups[last]
+    /// The innermost open group or joint and where it opened, if any.
+    fn open_frame(&self) -> Option<(FrameKind, Span)> {
+        self.groups.innermost().map(|(&(kind, _), at)| (kind, at))
     }
 
     /// Global directives must come before the first shape or group.
     fn global(&self, tok: Token<'t>) -> Result<(), Diagnostic> {
-        if let Some(open) = self.open_frame() {
+        if let Some((kind, at)) = self.open_frame() {
             return Err(Diagnostic::error(
                 tok.span,
                 format!(
                     "`{}` is not allowed inside a group (the `{}` at line {})",
                     tok.text,
-                    open.kind.begin(),
-                    self.line(open.open)
+                    kind.begin(),
+                    self.line(at)
                 ),
             )
             .with_note(
@@ -703,8 +658,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         let m = Args::new(tok, MATRIX_LAYOUT).numbers::<16>(&mut self.lex)?;
         // Written row by row, for column vectors (docs/formats.md 3.4).
         let transform = Transform::Static(DMat4::from_cols_array(&m).transpose());
-        self.groups
-            .push(Frame::new(FrameKind::Group, transform, tok.span));
+        self.groups.open((FrameKind::Group, transform), tok.span);
         Ok(())
     }
 
@@ -733,8 +687,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             end: name.span.end,
             ..tok.span
         };
-        self.groups
-            .push(Frame::new(FrameKind::Joint, transform, span));
+        self.groups.open((FrameKind::Joint, transform), span);
         Ok(())
     }
 
@@ -763,32 +716,30 @@ impl<'t, 'c> Reader<'t, 'c> {
     }
 
     fn close(&mut self, tok: Token<'t>, kind: FrameKind) -> Result<(), Diagnostic> {
-        let Some(open) = self.open_frame() else {
+        let Some((open, at)) = self.open_frame() else {
             return Err(Diagnostic::error(
                 tok.span,
                 format!("`{}` without a matching `{}`", tok.text, kind.begin()),
             ));
         };
-        if open.kind != kind {
+        if open != kind {
             return Err(Diagnostic::error(
                 tok.span,
                 format!(
                     "`{}` closes the `{}` at line {}, which needs `{}`",
                     tok.text,
-                    open.kind.begin(),
-                    self.line(open.open),
-                    open.kind.end()
+                    open.begin(),
+                    self.line(at),
+                    open.end()
                 ),
             ));
         }
-        let Some(frame) = self.groups.pop() else {
-            return Ok(());
-        };
-        let (transform, children) = frame.into_children(self.mesh.id());
-        self.current().children.push(Node::Group {
-            transform,
-            children,
-        });
+        if let Some(group) = self.groups.close(self.mesh.id()) {
+            self.groups.push(Node::Group {
+                transform: group.kind.1,
+                children: group.children,
+            });
+        }
         Ok(())
     }
 
@@ -809,7 +760,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 ),
             ));
         };
-        self.current().children.push(Node::Instance(id));
+        self.groups.push(Node::Instance(id));
         Ok(())
     }
 
@@ -877,7 +828,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
         };
         let material = self.material_ref(m, material_at)?;
-        self.current().children.push(Node::Shape {
+        self.groups.push(Node::Shape {
             shape,
             material,
             origin: Some(tok.span),
@@ -938,7 +889,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         // Indices were range-checked above.
         let tri = [i1 as u32, i2 as u32, i3 as u32];
         if let Some(tri) = self.mesh.triangle(tri, material, span) {
-            self.current().push_tri(tri, tok.span);
+            self.groups.push_triangle(tri, tok.span);
         }
         Ok(())
     }
@@ -953,13 +904,13 @@ impl<'t, 'c> Reader<'t, 'c> {
     }
 
     fn finish(mut self) -> Result<Part, Diagnostic> {
-        if let Some(open) = self.open_frame() {
+        if let Some((kind, at)) = self.open_frame() {
             return Err(Diagnostic::error(
-                open.open,
+                at,
                 format!(
                     "this `{}` is never closed: the file ends before its `{}`",
-                    open.kind.begin(),
-                    open.kind.end()
+                    kind.begin(),
+                    kind.end()
                 ),
             ));
         }
@@ -999,9 +950,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         let mesh_id = self.mesh.id();
         std::mem::take(&mut self.mesh).finish(self.ctx);
         let mut part = std::mem::take(&mut self.part);
-        if let Some(root) = self.groups.pop() {
-            part.shapes = root.into_children(mesh_id).1;
-        }
+        part.shapes = std::mem::take(&mut self.groups).finish(mesh_id);
         Ok(part)
     }
 
@@ -1037,7 +986,7 @@ mod tests {
     use super::*;
     use crate::diagnostics::Severity;
     use crate::reader::test_read::{read_text, Read};
-    use crate::scene::{Animation, Attenuation, LightKind};
+    use crate::scene::{Animation, Attenuation, LightKind, Tri};
     use crate::test_util::temp_dir;
     use glam::{Vec2, Vec3};
     use std::path::{Path, PathBuf};

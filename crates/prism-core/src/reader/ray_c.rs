@@ -15,6 +15,7 @@ use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{Comments, Lexer, Token};
 use super::toolkit::camera::{half_angle_is_valid, up_is_parallel};
 use super::toolkit::degenerate::triangle_is_degenerate;
+use super::toolkit::index::{self, TableNoun};
 use super::toolkit::tally::Tally;
 use super::toolkit::values::read_colour;
 use super::{LoadContext, Part, Role};
@@ -24,6 +25,27 @@ use crate::scene::{
     Shape, SubsceneId, TextureId, Transform, Tri,
 };
 use glam::{DMat4, DVec3, Vec2, Vec3};
+
+const MATERIALS: TableNoun = TableNoun {
+    index: "material",
+    one: "material",
+    many: "materials",
+};
+const VERTICES: TableNoun = TableNoun {
+    index: "vertex",
+    one: "vertex",
+    many: "vertices",
+};
+const RAY_FILES: TableNoun = TableNoun {
+    index: "ray file",
+    one: "#ray_file",
+    many: "#ray_files",
+};
+const TEXTURES: TableNoun = TableNoun {
+    index: "texture",
+    one: "#texture",
+    many: "#textures",
+};
 
 /// Deepest nesting of shape lists, transforms and CSG operations accepted.
 /// The scene graph built from it is walked recursively further on, so the
@@ -928,52 +950,27 @@ impl<'a> Reader<'a> {
 
     fn material_index(&mut self, directive: &str) -> Result<MaterialId, Diagnostic> {
         let (i, span) = self.index_token(&format!("the material index of {directive}"))?;
-        match usize::try_from(i).ok().and_then(|i| self.materials.get(i)) {
-            Some(&id) => Ok(id),
-            None => {
-                let e = Diagnostic::error(
-                    span,
-                    format!(
-                        "material index {i} is out of range: {}",
-                        count_phrase(self.materials.len(), "material", "materials")
-                    ),
-                );
-                Err(if i == -1 {
-                    e.with_note("dialect c has no default material (index -1)")
-                } else {
-                    e
-                })
+        index::entry(&self.materials, i, span, MATERIALS).map_err(|e| {
+            if i == -1 {
+                e.with_note("dialect c has no default material (index -1)")
+            } else {
+                e
             }
-        }
+        })
     }
 
     fn vertex_index(&mut self) -> Result<u32, Diagnostic> {
         let (i, span) = self.index_token("a vertex index of #shape_triangle")?;
         let count = self.mesh.len();
-        match usize::try_from(i) {
-            Ok(v) if v < count => Ok(v as u32),
-            _ => Err(Diagnostic::error(
-                span,
-                format!(
-                    "vertex index {i} is out of range: {}",
-                    count_phrase(count, "vertex", "vertices")
-                ),
-            )),
+        match u32::try_from(i) {
+            Ok(v) if (v as usize) < count => Ok(v),
+            _ => Err(index::out_of_range(i, count, span, VERTICES)),
         }
     }
 
     fn ray_file_index(&mut self) -> Result<SubsceneId, Diagnostic> {
         let (i, span) = self.index_token("the ray file index of #ray_file_instance")?;
-        match usize::try_from(i).ok().and_then(|i| self.ray_files.get(i)) {
-            Some(&id) => Ok(id),
-            None => Err(Diagnostic::error(
-                span,
-                format!(
-                    "ray file index {i} is out of range: {}",
-                    count_phrase(self.ray_files.len(), "#ray_file", "#ray_files")
-                ),
-            )),
-        }
+        index::entry(&self.ray_files, i, span, RAY_FILES)
     }
 
     /// Material texture indices are checked once the file is read, as the
@@ -988,7 +985,7 @@ impl<'a> Reader<'a> {
                     format!(
                         "texture index {} is out of range: {} (-1 means no texture)",
                         missing.index,
-                        count_phrase(self.textures.len(), "#texture", "#textures")
+                        index::declared(self.textures.len(), TEXTURES)
                     ),
                 )
             })
@@ -1066,14 +1063,6 @@ fn camera_problem(camera: &Camera) -> Option<&'static str> {
         Some("its field of view `ha` is not between 0 and pi radians")
     } else {
         None
-    }
-}
-
-fn count_phrase(n: usize, one: &str, many: &str) -> String {
-    match n {
-        0 => format!("this file declares no {many}"),
-        1 => format!("this file declares 1 {one} (index 0)"),
-        n => format!("this file declares {n} {many} (indices 0 to {})", n - 1),
     }
 }
 

@@ -35,6 +35,9 @@
 //! [`MAX_NESTING`] deep (macros included), so no input can overflow the
 //! call stack; macro copies are capped at [`MAX_MACRO_NODES`] nodes.
 
+use super::builder::group_stack::GroupStack;
+use super::builder::material_refs::MaterialRefs;
+use super::builder::names::Names;
 use super::builder::vertex_pool::{Capacity, VertexPool};
 use super::lexer::{number_problem, parse_number, Comments, Lexer, Token};
 use super::toolkit::camera::up_is_parallel;
@@ -43,11 +46,9 @@ use super::toolkit::tally::Tally;
 use super::{LoadContext, Part, Role};
 use crate::diagnostics::{Diagnostic, FileId, Span};
 use crate::scene::{
-    Attenuation, Camera, Color, Light, LightKind, Material, MaterialId, MeshId, Node, Shape,
-    SubsceneId, Transform, Tri,
+    Attenuation, Camera, Color, Light, LightKind, Material, Node, Shape, SubsceneId, Transform, Tri,
 };
 use glam::{DMat4, DVec3, Vec2, Vec3};
-use std::collections::HashMap;
 
 /// Deepest nesting of groups (and macro instances) accepted.
 pub const MAX_NESTING: usize = 200;
@@ -477,64 +478,25 @@ enum Item<'t> {
     },
 }
 
-/// A material named by a shape's `-m`, with whether the shape asked for
-/// texture mapping (`-t`) and where it was first named.
-struct MaterialRef<'t> {
-    name: &'t str,
-    textured: bool,
-    span: Span,
-    resolved: Option<MaterialId>,
+/// What an open construct of the file is.
+enum Open<'t> {
+    Group(DMat4),
+    Macro(&'t str),
 }
 
-enum FrameKind<'t> {
-    Root,
-    Group { transform: DMat4, span: Span },
-    Macro { name: &'t str, span: Span },
-}
-
-/// An open group (or the file's top level, or a macro body) being read.
-struct Frame<'t> {
-    kind: FrameKind<'t>,
-    items: Vec<Item<'t>>,
-    /// Index in `items` of this frame's triangle node, once it has one.
-    triangles: Option<usize>,
-}
-
-impl<'t> Frame<'t> {
-    fn new(kind: FrameKind<'t>) -> Frame<'t> {
-        Frame {
-            kind,
-            items: Vec::new(),
-            triangles: None,
-        }
-    }
-
-    fn push_triangle(&mut self, mesh: MeshId, tri: Tri, origin: Span) {
-        if let Some(Item::Node(Node::Triangles { tris, origins, .. })) =
-            self.triangles.and_then(|i| self.items.get_mut(i))
-        {
-            tris.push(tri);
-            origins.push(origin);
-            return;
-        }
-        self.triangles = Some(self.items.len());
-        self.items.push(Item::Node(Node::Triangles {
-            mesh,
-            tris: vec![tri],
-            origins: vec![origin],
-        }));
+impl<'t> From<Node> for Item<'t> {
+    fn from(node: Node) -> Item<'t> {
+        Item::Node(node)
     }
 }
+
+/// The open groups and macro bodies above the file's top level.
+type Stack<'t> = GroupStack<Open<'t>, Item<'t>>;
 
 enum MacroState<'t> {
     Unbuilt(Vec<Item<'t>>),
     Building,
     Built(Built),
-}
-
-struct MacroDef<'t> {
-    span: Span,
-    state: MacroState<'t>,
 }
 
 /// Linked nodes with their size (nodes + triangles) and how many group
@@ -572,12 +534,9 @@ struct Reader<'t, 'c> {
     /// The directive being read and its token, for messages.
     current: &'static Known,
     current_span: Span,
-    materials: HashMap<&'t str, (MaterialId, Span)>,
-    refs: Vec<MaterialRef<'t>>,
-    ref_index: HashMap<(&'t str, bool), u32>,
-    untextured: HashMap<MaterialId, MaterialId>,
-    includes: HashMap<&'t str, (SubsceneId, Span)>,
-    macros: HashMap<&'t str, MacroDef<'t>>,
+    materials: MaterialRefs<'t>,
+    includes: Names<'t, SubsceneId>,
+    macros: Names<'t, MacroState<'t>>,
     macro_nodes: usize,
     mesh: VertexPool,
     degenerate: Tally,
@@ -610,12 +569,9 @@ impl<'t, 'c> Reader<'t, 'c> {
             // `#version`, the first directive of every file.
             current: &DIRECTIVES[0],
             current_span: here,
-            materials: HashMap::new(),
-            refs: Vec::new(),
-            ref_index: HashMap::new(),
-            untextured: HashMap::new(),
-            includes: HashMap::new(),
-            macros: HashMap::new(),
+            materials: MaterialRefs::new("#material"),
+            includes: Names::default(),
+            macros: Names::default(),
             macro_nodes: 0,
             mesh: VertexPool::default(),
             degenerate: Tally::default(),
@@ -936,7 +892,7 @@ impl<'t, 'c> Reader<'t, 'c> {
 
     /// Reads directives up to `#rayfile_end` or the end of the file.
     fn read_body(&mut self) -> Result<Vec<Item<'t>>> {
-        let mut stack = vec![Frame::new(FrameKind::Root)];
+        let mut stack = Stack::default();
         let mut end_reached = false;
         while let Some(tok) = self.lex.next() {
             self.comments.flush(tok.span.start as usize, self.ctx);
@@ -954,31 +910,28 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
         }
         self.close_unfinished(&mut stack);
-        Ok(stack.pop().map(|f| f.items).unwrap_or_default())
+        Ok(stack.finish(self.mesh.id()))
     }
 
     /// Groups and macros still open at the end of the file: the reference
     /// reports them and keeps what was read.
-    fn close_unfinished(&mut self, stack: &mut Vec<Frame<'t>>) {
-        while stack.len() > 1 {
-            let Some(frame) = stack.pop() else { break };
-            match frame.kind {
-                FrameKind::Group { span, .. } => self.ctx.warn(
-                    span,
-                    "`#group_begin` without `#group_end`: the group ends at the end of the file",
-                ),
-                FrameKind::Macro { span, .. } => self.ctx.warn(
-                    span,
-                    "`#macro_begin` without `#macro_end`: the macro ends at the end of the file",
-                ),
-                FrameKind::Root => {}
-            }
-            self.close_frame(frame, stack);
+    fn close_unfinished(&mut self, stack: &mut Stack<'t>) {
+        while let Some((open, span)) = stack.innermost() {
+            let message = match open {
+                Open::Group(_) => {
+                    "`#group_begin` without `#group_end`: the group ends at the end of the file"
+                }
+                Open::Macro(_) => {
+                    "`#macro_begin` without `#macro_end`: the macro ends at the end of the file"
+                }
+            };
+            self.ctx.warn(span, message);
+            self.end_frame(stack);
         }
     }
 
     /// Handles one directive; `true` at `#rayfile_end`.
-    fn directive(&mut self, tok: Token<'t>, stack: &mut Vec<Frame<'t>>) -> Result<bool> {
+    fn directive(&mut self, tok: Token<'t>, stack: &mut Stack<'t>) -> Result<bool> {
         let Some(k) = (if tok.text.starts_with('#') {
             self.take_directive(tok)
         } else {
@@ -986,7 +939,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         }) else {
             return Err(self.unexpected(tok, stack));
         };
-        let top_level = stack.len() == 1;
+        let top_level = stack.depth() == 0;
         use Directive as D;
         match k.directive {
             D::RayfileEnd if top_level => return Ok(true),
@@ -999,13 +952,10 @@ impl<'t, 'c> Reader<'t, 'c> {
             D::MacroBegin if top_level => {
                 let flags = self.flags(&REQUIRED_NAME_FLAG)?;
                 let (name, _) = flags.text(0).unwrap_or(("", tok.span));
-                stack.push(Frame::new(FrameKind::Macro {
-                    name,
-                    span: tok.span,
-                }));
+                stack.open(Open::Macro(name), tok.span);
             }
             D::GroupBegin => {
-                if stack.len() > MAX_NESTING {
+                if stack.depth() >= MAX_NESTING {
                     return Err(Diagnostic::error(
                         tok.span,
                         format!("groups nested more than {MAX_NESTING} deep"),
@@ -1013,29 +963,24 @@ impl<'t, 'c> Reader<'t, 'c> {
                 }
                 self.flags(&NAME_FLAG)?;
                 let transform = self.group_transform()?;
-                stack.push(Frame::new(FrameKind::Group {
-                    transform,
-                    span: tok.span,
-                }));
+                stack.open(Open::Group(transform), tok.span);
             }
-            D::GroupEnd if matches!(stack.last(), Some(f) if matches!(f.kind, FrameKind::Group { .. })) =>
-            {
+            D::GroupEnd if matches!(stack.innermost(), Some((Open::Group(_), _))) => {
                 self.end_frame(stack);
             }
-            D::MacroEnd if matches!(stack.last(), Some(f) if matches!(f.kind, FrameKind::Macro { .. })) =>
-            {
+            D::MacroEnd if matches!(stack.innermost(), Some((Open::Macro(_), _))) => {
                 self.end_frame(stack);
             }
             D::Sphere | D::Cylinder | D::Cone | D::Box | D::Torus => {
                 let node = self.shape(k.directive, tok.span)?;
-                self.push_item(stack, Item::Node(node));
+                stack.push(Item::Node(node));
             }
             D::Triangle => {
                 if let Some(tri) = self.triangle()? {
-                    let mesh = self.mesh.id_or_reserve(self.ctx);
-                    if let Some(frame) = stack.last_mut() {
-                        frame.push_triangle(mesh, tri, tok.span);
-                    }
+                    // The slot is reserved at the first triangle, keeping
+                    // mesh ids in file order.
+                    self.mesh.id_or_reserve(self.ctx);
+                    stack.push_triangle(tri, tok.span);
                 }
             }
             D::RayfileInstance | D::MacroInstance => {
@@ -1051,54 +996,39 @@ impl<'t, 'c> Reader<'t, 'c> {
                         span: name.span,
                     }
                 };
-                self.push_item(stack, item);
+                stack.push(item);
             }
             _ => return Err(self.misplaced(k, tok, stack)),
         }
         Ok(false)
     }
 
-    fn push_item(&mut self, stack: &mut [Frame<'t>], item: Item<'t>) {
-        if let Some(frame) = stack.last_mut() {
-            frame.items.push(item);
-        }
-    }
-
-    /// Closes the innermost group or macro at its end directive.
-    fn end_frame(&mut self, stack: &mut Vec<Frame<'t>>) {
-        if let Some(frame) = stack.pop() {
-            self.close_frame(frame, stack);
-        }
-    }
-
-    fn close_frame(&mut self, frame: Frame<'t>, stack: &mut [Frame<'t>]) {
-        match frame.kind {
-            FrameKind::Group { transform, span } => self.push_item(
-                stack,
-                Item::Group {
-                    transform,
-                    span,
-                    children: frame.items,
-                },
-            ),
-            FrameKind::Macro { name, span } => {
-                let def = MacroDef {
-                    span,
-                    state: MacroState::Unbuilt(frame.items),
-                };
-                if let Some(old) = self.macros.insert(name, def) {
-                    let line = self.line(old.span);
+    /// Closes the innermost group or macro.
+    fn end_frame(&mut self, stack: &mut Stack<'t>) {
+        let Some(closed) = stack.close(self.mesh.id()) else {
+            return;
+        };
+        match closed.kind {
+            Open::Group(transform) => stack.push(Item::Group {
+                transform,
+                span: closed.open,
+                children: closed.children,
+            }),
+            Open::Macro(name) => {
+                let span = closed.open;
+                let body = MacroState::Unbuilt(closed.children);
+                if let Some(first) = self.macros.define(name, body, span) {
+                    let line = self.line(first);
                     self.ctx.warn(
                         span,
                         format!("macro `{name}` defined again (first on line {line}): every instance uses this definition"),
                     );
                 }
             }
-            FrameKind::Root => {}
         }
     }
 
-    fn unexpected(&self, tok: Token<'t>, stack: &[Frame<'t>]) -> Diagnostic {
+    fn unexpected(&self, tok: Token<'t>, stack: &Stack<'t>) -> Diagnostic {
         let what = if tok.text.starts_with('#') {
             format!("unknown directive `{}`", tok.text)
         } else {
@@ -1113,7 +1043,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 self.current.syntax
             ));
         }
-        if stack.len() > 1 {
+        if stack.depth() > 0 {
             e = e
                 .with_note("inside a group or macro only shapes, groups and instances are allowed");
         }
@@ -1121,15 +1051,15 @@ impl<'t, 'c> Reader<'t, 'c> {
     }
 
     /// A known directive where it is not allowed.
-    fn misplaced(&self, k: &'static Known, tok: Token<'t>, stack: &[Frame<'t>]) -> Diagnostic {
+    fn misplaced(&self, k: &'static Known, tok: Token<'t>, stack: &Stack<'t>) -> Diagnostic {
         use Directive as D;
-        let open = stack.last().map(|f| match f.kind {
-            FrameKind::Group { span, .. } => ("group", span),
-            FrameKind::Macro { span, .. } => ("macro", span),
-            FrameKind::Root => ("", tok.span),
-        });
+        let open = match stack.innermost() {
+            Some((Open::Group(_), span)) => Some(("group", span)),
+            Some((Open::Macro(_), span)) => Some(("macro", span)),
+            None => None,
+        };
         let message = match (k.directive, open) {
-            (D::GroupEnd | D::MacroEnd, Some(("", _))) => format!(
+            (D::GroupEnd | D::MacroEnd, None) => format!(
                 "`{}` without a matching `{}`",
                 k.name,
                 k.name.replace("_end", "_begin")
@@ -1145,7 +1075,7 @@ impl<'t, 'c> Reader<'t, 'c> {
                 Version::Fall2005.tag()
             ),
             (D::Version, _) => "a second `#version`".to_string(),
-            (_, Some((kind, span))) if !kind.is_empty() => format!(
+            (_, Some((kind, span))) => format!(
                 "`{}` is not allowed inside a {kind} (the `#{kind}_begin` on line {}); it belongs at the top level",
                 k.name,
                 self.line(span)
@@ -1314,7 +1244,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             ior: refind.max(1.0) as f32,
             texture,
         });
-        if let Some((_, first)) = self.materials.insert(name, (id, name_span)) {
+        if let Some(first) = self.materials.define(name, id, name_span) {
             let line = self.line(first);
             self.ctx.warn(
                 name_span,
@@ -1331,7 +1261,7 @@ impl<'t, 'c> Reader<'t, 'c> {
             return Ok(());
         };
         let id = self.ctx.include(path, path_span, self.file)?;
-        if let Some((_, first)) = self.includes.insert(name, (id, name_span)) {
+        if let Some(first) = self.includes.define(name, id, name_span) {
             let line = self.line(first);
             self.ctx.warn(
                 name_span,
@@ -1457,20 +1387,10 @@ impl<'t, 'c> Reader<'t, 'c> {
             }
         }
         let (name, span) = flags.text(1).unwrap_or(("", self.current_span));
-        (self.material_ref(name, span, textured), textured || bumped)
-    }
-
-    fn material_ref(&mut self, name: &'t str, span: Span, textured: bool) -> u32 {
-        let next = self.refs.len() as u32;
-        *self.ref_index.entry((name, textured)).or_insert_with(|| {
-            self.refs.push(MaterialRef {
-                name,
-                textured,
-                span,
-                resolved: None,
-            });
-            next
-        })
+        (
+            self.materials.reference(name, span, textured),
+            textured || bumped,
+        )
     }
 
     fn shape(&mut self, directive: Directive, origin: Span) -> Result<Node> {
@@ -1594,7 +1514,7 @@ impl<'t, 'c> Reader<'t, 'c> {
         for item in items {
             let (node, weight, below) = match item {
                 Item::Node(mut node) => {
-                    self.link_materials(&mut node)?;
+                    self.materials.link(&mut self.ctx.scene, &mut node)?;
                     let weight = node_weight(&node);
                     (node, weight, 0)
                 }
@@ -1626,80 +1546,9 @@ impl<'t, 'c> Reader<'t, 'c> {
         Ok(built)
     }
 
-    fn link_materials(&mut self, node: &mut Node) -> Result<()> {
-        match node {
-            Node::Shape { material, .. } => *material = self.resolve(*material)?,
-            Node::Triangles { tris, .. } => {
-                for t in tris {
-                    t.material = self.resolve(t.material)?;
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    }
-
-    /// The material id for a material reference.
-    fn resolve(&mut self, index: u32) -> Result<MaterialId> {
-        let Some(r) = self.refs.get(index as usize) else {
-            return Ok(index);
-        };
-        if let Some(id) = r.resolved {
-            return Ok(id);
-        }
-        let (name, textured, span) = (r.name, r.textured, r.span);
-        let Some(&(id, _)) = self.materials.get(name) else {
-            return Err(self.unknown_material(name, span));
-        };
-        let id = if textured {
-            id
-        } else {
-            self.untextured_version(id)
-        };
-        if let Some(r) = self.refs.get_mut(index as usize) {
-            r.resolved = Some(id);
-        }
-        Ok(id)
-    }
-
-    /// The material itself, or a copy without its texture for shapes that
-    /// do not ask for texture mapping.
-    fn untextured_version(&mut self, id: MaterialId) -> MaterialId {
-        if let Some(&copy) = self.untextured.get(&id) {
-            return copy;
-        }
-        let scene = &mut self.ctx.scene;
-        let copy = match scene.materials.get(id as usize) {
-            Some(m) if m.texture.is_some() => Material {
-                texture: None,
-                ..m.clone()
-            },
-            _ => return id,
-        };
-        let copy_id = scene.add_material(copy);
-        self.untextured.insert(id, copy_id);
-        copy_id
-    }
-
-    fn unknown_material(&self, name: &str, span: Span) -> Diagnostic {
-        let mut names: Vec<&str> = self.materials.keys().copied().collect();
-        names.sort_unstable();
-        let e = Diagnostic::error(span, format!("unknown material `{name}`"));
-        if names.is_empty() {
-            e.with_note("this file defines no `#material`")
-        } else {
-            let shown = names.len().min(12);
-            e.with_note(format!(
-                "materials defined in this file: {}{}",
-                names[..shown].join(", "),
-                if names.len() > shown { ", ..." } else { "" }
-            ))
-        }
-    }
-
     fn subscene(&self, name: &str, span: Span) -> Result<SubsceneId> {
         match self.includes.get(name) {
-            Some(&(id, _)) => Ok(id),
+            Some(&id) => Ok(id),
             None => Err(Diagnostic::error(
                 span,
                 format!("`#rayfile_instance`: no `#rayfile_include -n {name}` in this file"),
@@ -1714,13 +1563,13 @@ impl<'t, 'c> Reader<'t, 'c> {
         span: Span,
         depth: usize,
     ) -> Result<(Vec<Node>, usize, usize)> {
-        let Some(def) = self.macros.get_mut(name) else {
+        let Some(state) = self.macros.get_mut(name) else {
             return Err(Diagnostic::error(
                 span,
                 format!("`#macro_instance`: no `#macro_begin -n {name}` in this file"),
             ));
         };
-        let built = match std::mem::replace(&mut def.state, MacroState::Building) {
+        let built = match std::mem::replace(state, MacroState::Building) {
             MacroState::Built(b) => b,
             MacroState::Building => {
                 return Err(Diagnostic::error(
@@ -1746,8 +1595,8 @@ impl<'t, 'c> Reader<'t, 'c> {
                 Ok((built.nodes.clone(), built.weight, built.depth))
             }
         };
-        if let Some(def) = self.macros.get_mut(name) {
-            def.state = MacroState::Built(built);
+        if let Some(state) = self.macros.get_mut(name) {
+            *state = MacroState::Built(built);
         }
         result
     }
@@ -1838,7 +1687,7 @@ mod tests {
     use super::*;
     use crate::diagnostics::Severity;
     use crate::reader::{load, load_source, LoadOptions, Loaded};
-    use crate::scene::Scene;
+    use crate::scene::{MaterialId, Scene};
     use crate::test_util::temp_dir;
     use std::f64::consts::PI;
     use std::path::Path;

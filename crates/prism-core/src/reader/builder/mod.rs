@@ -3,6 +3,9 @@
 //! scene meshes and nodes. Grammar and messages stay in the readers.
 
 pub(crate) mod forward_textures;
+pub(crate) mod group_stack;
+pub(crate) mod material_refs;
 pub(crate) mod mesh_material;
+pub(crate) mod names;
 pub(crate) mod triangle_batch;
 pub(crate) mod vertex_pool;

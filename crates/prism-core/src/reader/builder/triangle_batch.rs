@@ -26,9 +26,10 @@ impl TriangleBatch {
         self.origins.push(origin);
     }
 
-    /// Puts the batch among `children`, on `mesh`; nothing without a mesh
-    /// or a triangle.
-    pub(crate) fn place(self, children: &mut Vec<Node>, mesh: Option<MeshId>) {
+    /// Puts the batch among `children` (scene nodes, or a reader's unlinked
+    /// items that can hold one), on `mesh`; nothing without a mesh or a
+    /// triangle.
+    pub(crate) fn place<C: From<Node>>(self, children: &mut Vec<C>, mesh: Option<MeshId>) {
         if let (Some(mesh), false) = (mesh, self.tris.is_empty()) {
             let at = self.at.min(children.len());
             children.insert(
@@ -37,7 +38,8 @@ impl TriangleBatch {
                     mesh,
                     tris: self.tris,
                     origins: self.origins,
-                },
+                }
+                .into(),
             );
         }
     }

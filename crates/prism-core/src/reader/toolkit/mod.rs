@@ -5,5 +5,6 @@
 pub(crate) mod args;
 pub(crate) mod camera;
 pub(crate) mod degenerate;
+pub(crate) mod index;
 pub(crate) mod tally;
 pub(crate) mod values;
