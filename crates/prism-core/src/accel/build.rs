@@ -30,8 +30,17 @@ pub struct LeafCost {
 }
 
 impl LeafCost {
+    #[inline(always)]
     fn of(&self, n: usize) -> f32 {
-        n.div_ceil(self.block) as f32 * self.block_cost
+        // Every block size in use is a power of two: a shift instead of
+        // the 64-bit division, which the SAH sweeps would otherwise wait
+        // for twice per bin (the same integer either way).
+        let blocks = if self.block.is_power_of_two() {
+            (n + self.block - 1) >> self.block.trailing_zeros()
+        } else {
+            n.div_ceil(self.block)
+        };
+        blocks as f32 * self.block_cost
     }
 }
 
@@ -529,4 +538,30 @@ fn median_split(items: &mut [Item], axis: usize) -> Sides {
     });
     let (l, r) = items.split_at(mid);
     (mid, [bounds_of(l), bounds_of(r)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leaf_cost_counts_started_blocks() {
+        let eights = LeafCost {
+            block: 8,
+            block_cost: 2.0,
+        };
+        let costs: Vec<f32> = [0, 1, 8, 9, 16, 17].map(|n| eights.of(n)).to_vec();
+        assert_eq!(costs, [0.0, 2.0, 2.0, 4.0, 4.0, 6.0]);
+        let ones = LeafCost {
+            block: 1,
+            block_cost: 2.2,
+        };
+        assert_eq!(ones.of(3), 3.0 * 2.2);
+        // A block size that is not a power of two takes the division.
+        let threes = LeafCost {
+            block: 3,
+            block_cost: 1.0,
+        };
+        assert_eq!([2, 3, 4, 7].map(|n| threes.of(n)), [1.0, 1.0, 2.0, 3.0]);
+    }
 }
