@@ -210,6 +210,19 @@ impl Box4 {
         let p = e * e.yzxw();
         2.0 * (p.x + p.y + p.z)
     }
+
+    /// `area` of three boxes at once, lane `k` for box `k`: the same
+    /// operations in the same order, so the same bits.
+    #[inline(always)]
+    fn areas(boxes: &[Box4; 3]) -> [f32; 3] {
+        let [e0, e1, e2] = boxes.map(|b| b.max - b.min);
+        let x = Vec4::new(e0.x, e1.x, e2.x, 0.0);
+        let y = Vec4::new(e0.y, e1.y, e2.y, 0.0);
+        let z = Vec4::new(e0.z, e1.z, e2.z, 0.0);
+        let empty = x.cmplt(Vec4::ZERO) | y.cmplt(Vec4::ZERO) | z.cmplt(Vec4::ZERO);
+        let area = 2.0 * (x * y + y * z + z * x);
+        Vec4::select(empty, Vec4::ZERO, area).truncate().to_array()
+    }
 }
 
 /// The binary tree over `bounds[i]` for primitive `i` and the primitive
@@ -462,31 +475,51 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
                 a
             })?;
     }
+    // Both sweeps take the three axes side by side, their areas in the
+    // lanes of one vector: an area is a chain of dependent operations,
+    // paid once per bin instead of once per bin and axis. The costs are
+    // then compared in the order of a sweep axis by axis, so ties go the
+    // same way.
+    let nb = binning.bins;
+    let mut right_area = [[0.0f32; 3]; BINS];
+    let mut right_n = [[0usize; 3]; BINS];
+    let mut acc = [Box4::EMPTY; 3];
+    let mut n = [0usize; 3];
+    for i in (1..nb).rev() {
+        for axis in 0..3 {
+            acc[axis] = acc[axis].union(bins.bounds[axis][i]);
+            n[axis] += bins.counts[axis][i] as usize;
+        }
+        right_area[i] = Box4::areas(&acc);
+        right_n[i] = n;
+    }
+    let mut costs = [[None; 3]; BINS];
+    let mut left = [Box4::EMPTY; 3];
+    let mut left_n = [0usize; 3];
+    for i in 1..nb {
+        for axis in 0..3 {
+            left[axis] = left[axis].union(bins.bounds[axis][i - 1]);
+            left_n[axis] += bins.counts[axis][i - 1] as usize;
+        }
+        let left_area = Box4::areas(&left);
+        for axis in 0..3 {
+            if left_n[axis] != 0 && right_n[i][axis] != 0 {
+                costs[i][axis] = Some(
+                    left_area[axis] * leaf.of(left_n[axis])
+                        + right_area[i][axis] * leaf.of(right_n[i][axis]),
+                );
+            }
+        }
+    }
     let mut best: Option<(f32, usize, usize)> = None;
-    for (axis, (boxes, counts)) in bins.bounds.iter().zip(&bins.counts).enumerate() {
+    for axis in 0..3 {
         if binning.scale[axis] == 0.0 {
             continue;
         }
-        // Right-to-left sweep: cost of everything from bin i on.
-        let mut right_area = [0.0f32; BINS];
-        let mut acc = Box4::EMPTY;
-        let mut n = 0;
-        let mut right_n = [0usize; BINS];
-        for i in (1..binning.bins).rev() {
-            acc = acc.union(boxes[i]);
-            n += counts[i] as usize;
-            right_area[i] = acc.area();
-            right_n[i] = n;
-        }
-        let mut left = Box4::EMPTY;
-        let mut left_n = 0;
-        for i in 1..binning.bins {
-            left = left.union(boxes[i - 1]);
-            left_n += counts[i - 1] as usize;
-            if left_n == 0 || right_n[i] == 0 {
+        for (i, bin_costs) in costs.iter().enumerate().take(nb).skip(1) {
+            let Some(cost) = bin_costs[axis] else {
                 continue;
-            }
-            let cost = left.area() * leaf.of(left_n) + right_area[i] * leaf.of(right_n[i]);
+            };
             match best {
                 Some((c, _, _)) if c <= cost => {}
                 _ => best = Some((cost, axis, i)),
@@ -563,5 +596,33 @@ mod tests {
             block_cost: 1.0,
         };
         assert_eq!([2, 3, 4, 7].map(|n| threes.of(n)), [1.0, 1.0, 2.0, 3.0]);
+    }
+
+    fn box4(min: [f32; 3], max: [f32; 3]) -> Box4 {
+        Box4 {
+            min: Vec3::from(min).extend(0.0),
+            max: Vec3::from(max).extend(0.0),
+        }
+    }
+
+    #[test]
+    fn three_areas_at_once_are_each_box_area_bit_for_bit() {
+        // 1x2x3: 2 (2 + 6 + 3) = 22; a flat box; the empty box; a box
+        // inverted on one axis (no area); awkward values for rounding.
+        let boxes = [
+            box4([0.0; 3], [1.0, 2.0, 3.0]),
+            box4([0.5, -1.0, 2.0], [0.5, 3.0, 7.0]),
+            Box4::EMPTY,
+            box4([0.0, 1.0, 0.0], [1.0, 0.0, 1.0]),
+            box4([0.1, 0.2, 0.3], [0.7, 1.1, 1e-3]),
+            box4([-1e-7, 1.0 / 3.0, 3.3e5], [1.7, 2.0 / 3.0, 3.3e5 + 0.125]),
+        ];
+        assert_eq!(boxes[0].area(), 22.0);
+        assert_eq!(boxes[1].area(), 0.0 + 2.0 * 4.0 * 5.0);
+        for window in [[0, 1, 2], [3, 4, 5], [5, 0, 3], [2, 2, 4]] {
+            let three = window.map(|k| boxes[k]);
+            let expected = three.map(|b| b.area().to_bits());
+            assert_eq!(Box4::areas(&three).map(f32::to_bits), expected);
+        }
     }
 }
