@@ -13,10 +13,12 @@ targets=("${@:-${all[@]}}")
 shared="${PRISM_SHARED:-../../shared}"
 [ -d "$shared/scenes" ] || { echo "fuzz: no scenes at $shared" >&2; exit 1; }
 
-# Seeds: every corpus file of a target's kind, at most 64 KiB each.
+# Seeds: every corpus file of a target's kind, at most 64 KiB each, and
+# the target's own small seeds in seeds/<target>/ (committed).
 seed() {
   local target=$1; shift
   mkdir -p "corpus/$target"
+  if [ -d "seeds/$target" ]; then cp seeds/"$target"/* "corpus/$target/"; fi
   find "$shared/scenes" "$shared/models" -type f \( "$@" \) -size -64k -print0 |
     while IFS= read -r -d '' f; do
       cp "$f" "corpus/$target/seed-$(printf '%s' "$f" | md5sum | cut -c1-12)"
@@ -41,10 +43,15 @@ for t in "${targets[@]}"; do
     *) seed "$t" -name '*.ray' -o -name '*.nff' -o -name '*.obj' -o -name '*.ply' ;;
   esac
   dict=$(dict_of "$t")
+  # Whole images decode at a few executions a second under the sanitizer;
+  # texture inputs are cut to 8 KiB, headers and first rows, and the small
+  # committed seeds keep every format's structure within that.
+  max_len=65536
+  [ "$t" = texture ] && max_len=8192
   echo "== fuzz $t for ${seconds}s"
   rc=0
   cargo +nightly fuzz run "$t" "corpus/$t" -- \
-    -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 ${dict:+-dict=$dict} >"corpus/$t.log" 2>&1 || rc=$?
   grep -E '^#[0-9]+ *(INITED|DONE)|stat::number_of_executed_units|SUMMARY|Test unit written' "corpus/$t.log" || true
   [ "$rc" -eq 0 ] || { tail -n 40 "corpus/$t.log" >&2; echo "fuzz: $t failed (fuzz/corpus/$t.log)" >&2; exit 1; }
