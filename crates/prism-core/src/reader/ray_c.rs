@@ -26,26 +26,10 @@ use crate::scene::{
 };
 use glam::{DMat4, DVec3, Vec2, Vec3};
 
-const MATERIALS: TableNoun = TableNoun {
-    index: "material",
-    one: "material",
-    many: "materials",
-};
-const VERTICES: TableNoun = TableNoun {
-    index: "vertex",
-    one: "vertex",
-    many: "vertices",
-};
-const RAY_FILES: TableNoun = TableNoun {
-    index: "ray file",
-    one: "#ray_file",
-    many: "#ray_files",
-};
-const TEXTURES: TableNoun = TableNoun {
-    index: "texture",
-    one: "#texture",
-    many: "#textures",
-};
+const MATERIALS: TableNoun = TableNoun::new("material", "material", "materials");
+const VERTICES: TableNoun = TableNoun::new("vertex", "vertex", "vertices");
+const RAY_FILES: TableNoun = TableNoun::new("ray file", "#ray_file", "#ray_files");
+const TEXTURES: TableNoun = TableNoun::new("texture", "#texture", "#textures");
 
 /// Deepest nesting of shape lists, transforms and CSG operations accepted.
 /// The scene graph built from it is walked recursively further on, so the

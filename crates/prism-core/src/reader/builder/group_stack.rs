@@ -112,26 +112,12 @@ impl<K, C: From<Node>> GroupStack<K, C> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_nodes::tri;
     use super::*;
     use crate::scene::Shape;
-    use glam::DVec3;
 
     fn sphere(radius: f64) -> Node {
-        Node::Shape {
-            shape: Shape::Sphere {
-                center: DVec3::ZERO,
-                radius,
-            },
-            material: 0,
-            origin: None,
-        }
-    }
-
-    fn tri(i: u32) -> Tri {
-        Tri {
-            v: [i, i + 1, i + 2],
-            material: 0,
-        }
+        super::super::test_nodes::sphere(radius, 0)
     }
 
     fn radius(node: &Node) -> f64 {

@@ -136,18 +136,10 @@ impl<'t> MaterialRefs<'t> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Format, Shape, Tri};
-    use glam::DVec3;
+    use crate::scene::{Format, Tri};
 
     fn sphere(material: u32) -> Node {
-        Node::Shape {
-            shape: Shape::Sphere {
-                center: DVec3::ZERO,
-                radius: 1.0,
-            },
-            material,
-            origin: None,
-        }
+        super::super::test_nodes::sphere(1.0, material)
     }
 
     fn material_of(node: &Node) -> MaterialId {

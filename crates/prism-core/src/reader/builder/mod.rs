@@ -7,5 +7,7 @@ pub(crate) mod group_stack;
 pub(crate) mod material_refs;
 pub(crate) mod mesh_material;
 pub(crate) mod names;
+#[cfg(test)]
+mod test_nodes;
 pub(crate) mod triangle_batch;
 pub(crate) mod vertex_pool;

@@ -47,26 +47,11 @@ impl TriangleBatch {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_nodes::tri;
     use super::*;
-    use crate::scene::Shape;
-    use glam::DVec3;
 
     fn sphere() -> Node {
-        Node::Shape {
-            shape: Shape::Sphere {
-                center: DVec3::ZERO,
-                radius: 1.0,
-            },
-            material: 0,
-            origin: None,
-        }
-    }
-
-    fn tri(i: u32) -> Tri {
-        Tri {
-            v: [i, i + 1, i + 2],
-            material: 0,
-        }
+        super::super::test_nodes::sphere(1.0, 0)
     }
 
     #[test]

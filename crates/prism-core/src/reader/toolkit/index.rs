@@ -8,9 +8,15 @@ use crate::diagnostics::{Diagnostic, Span};
 /// the entries' singular and plural ("1 material", "2 materials").
 #[derive(Clone, Copy)]
 pub(crate) struct TableNoun {
-    pub(crate) index: &'static str,
-    pub(crate) one: &'static str,
-    pub(crate) many: &'static str,
+    index: &'static str,
+    one: &'static str,
+    many: &'static str,
+}
+
+impl TableNoun {
+    pub(crate) const fn new(index: &'static str, one: &'static str, many: &'static str) -> Self {
+        TableNoun { index, one, many }
+    }
 }
 
 /// "this file declares N entries (indices 0 to N-1)".
@@ -56,11 +62,7 @@ pub(crate) fn entry<T: Copy>(
 mod tests {
     use super::*;
 
-    const MATERIAL: TableNoun = TableNoun {
-        index: "material",
-        one: "material",
-        many: "materials",
-    };
+    const MATERIAL: TableNoun = TableNoun::new("material", "material", "materials");
 
     #[test]
     fn entries_in_range_and_errors_naming_the_table() {
