@@ -38,10 +38,14 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         ignore_points: true,
         ignore_lines: true,
     };
+    let scan = locate::scan(&bytes, file);
+    if let Some((span, message)) = scan.refused {
+        return Err(Diagnostic::error(span, message));
+    }
     let loaded = {
         let ctx: &LoadContext = ctx;
-        // tobj's index arithmetic can overflow (a panic in debug builds) on
-        // indices such as `f 1/-9/1`; such a file is then just refused.
+        // `scan` keeps the inputs known to panic inside tobj away from it;
+        // should another one exist, the file is refused, not the process.
         std::panic::catch_unwind(AssertUnwindSafe(|| {
             tobj::load_obj_buf(&mut &bytes[..], &options, |name| {
                 load_library(ctx, file, name, &libraries)
@@ -59,7 +63,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         builder.add_model(ctx, file, &bytes, model, material)?;
     }
     warn_unknown_material_names(ctx, file, &bytes, &materials);
-    for (span, message) in locate::silent_problems(&bytes, file) {
+    for (span, message) in scan.warnings {
         ctx.warn(span, message);
     }
     Ok(Part {
@@ -309,7 +313,7 @@ impl MeshBuilder {
             let v = [t[0], t[1], t[2]].map(|k| (base + k as usize) as u32);
             let corners = v.map(|k| p[k as usize]);
             if !corners.iter().all(|c| c.is_finite()) {
-                // Reported at the vertex (`locate::silent_problems`).
+                // Reported at the vertex (`locate::scan`).
                 continue;
             }
             if triangle_is_degenerate(corners[0], corners[1], corners[2]) {
@@ -567,6 +571,85 @@ mod tests {
             let e = l.result.as_ref().expect_err(text);
             assert!(e.message.starts_with(message), "{}", e.message);
             assert_eq!(l.sources.line_col(e.span.unwrap()).0, *line, "{text}");
+        }
+    }
+
+    /// tobj turns an attribute index before the first entry or near 2^64
+    /// into an offset whose arithmetic overflows (`470/-470` with one `vt`
+    /// came from the `obj` fuzz target). Such a file must be refused before
+    /// tobj reads it, and whatever is passed on must not panic there: the
+    /// fuzzer's panic hook, unlike the reader, does not wait for a catch.
+    #[test]
+    fn indices_tobj_cannot_take_are_refused_before_it_reads_them() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let refused = [
+            (
+                format!("{tri}vt 0 0\nf 1/1 2/-470 3/1\n"),
+                5,
+                "`2/-470`: the file defines 1 texture coordinate(s)",
+            ),
+            (
+                format!("{tri}vt 0 0\nf 1/1 2/-5 3/1\n"),
+                5,
+                "`2/-5`: the file defines 1 texture coordinate(s)",
+            ),
+            (
+                format!("{tri}f 1/-3 2/1 3/1\nvt 0 0\n"),
+                4,
+                "`1/-3`: the file defines 0 texture coordinate(s)",
+            ),
+            (
+                format!("{tri}vn 0 0 1\nf 1//1 2//1 3//-9\n"),
+                5,
+                "`3//-9`: the file defines 1 normal(s)",
+            ),
+            (
+                format!("{tri}vn 0 0 1\nf 1//1 2//9223372036854775807 3//1\n"),
+                5,
+                "`2//9223372036854775807`",
+            ),
+        ];
+        for (text, line, message) in &refused {
+            let scan = super::locate::scan(text.as_bytes(), 0);
+            assert!(scan.refused.is_some(), "{text}");
+            let dir = folder("huge-index", &[("m.obj", text)]);
+            let l = load(&dir.join("m.obj"), &Default::default());
+            let e = l.result.as_ref().expect_err(text);
+            assert!(
+                e.message.starts_with("face index out of range in "),
+                "{}",
+                e.message
+            );
+            assert!(e.message.contains(message), "{}", e.message);
+            assert_eq!(l.sources.line_col(e.span.unwrap()).0, *line, "{text}");
+        }
+        // Out of range but harmless to tobj: no `vt` at all (the index is
+        // ignored with a warning), and a forward reference (tobj resolves
+        // positive indices against the whole file).
+        let passed = [
+            format!("{tri}f 1/-470 2/1 3/1\n"),
+            format!("{tri}f 1/2 2/1 3/1\nvt 0 0\nvt 1 0\n"),
+        ];
+        for text in &passed {
+            assert!(
+                super::locate::scan(text.as_bytes(), 0).refused.is_none(),
+                "{text}"
+            );
+        }
+        let options = tobj::LoadOptions {
+            single_index: true,
+            triangulate: true,
+            ..Default::default()
+        };
+        for text in refused.iter().map(|(t, ..)| t).chain(&passed) {
+            if super::locate::scan(text.as_bytes(), 0).refused.is_none() {
+                let read = std::panic::catch_unwind(|| {
+                    tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+                        Err(tobj::LoadError::OpenFileFailed)
+                    })
+                });
+                assert!(read.is_ok(), "tobj panicked on {text}");
+            }
         }
     }
 

@@ -224,13 +224,39 @@ fn obj_problem(obj: &[u8]) -> Option<(usize, usize, String)> {
     None
 }
 
-/// What tobj accepts without a word: faces of fewer than three corners
+/// What one pass over an OBJ file finds before tobj reads it.
+pub(super) struct Scan {
+    /// A face that tobj must not see: its texture-coordinate or normal
+    /// index lies before the first entry (0, or relative past the start) or
+    /// past 2^32 in a file that has entries of that kind. tobj turns such
+    /// an index into a huge offset whose arithmetic overflows (a panic
+    /// where overflow checks are on); no reading of the file can use it.
+    pub refused: Option<(Span, String)>,
+    /// What tobj accepts without a word (see [`scan`]), as warnings.
+    pub warnings: Vec<(Span, String)>,
+}
+
+/// Whether an attribute index resolves outside every table: before the
+/// first entry, or past any table a file within the size cap can hold.
+fn before_start_or_huge(text: &[u8], count: usize) -> bool {
+    let Some(i) = std::str::from_utf8(text)
+        .ok()
+        .and_then(|s| s.parse::<i64>().ok())
+    else {
+        return false;
+    };
+    let resolved = if i < 0 { count as i64 + i } else { i - 1 };
+    !(0..1 << 32).contains(&resolved)
+}
+
+/// One pass over the lines: the face tobj must not see ([`Scan::refused`]),
+/// and what tobj accepts without a word: faces of fewer than three corners
 /// (dropped), texture-coordinate or normal indices out of range (tobj's
 /// attributes for them are dropped or wrong), vertex coordinates that are
 /// not finite 32-bit numbers (the triangles using them are dropped). One
-/// warning per kind, at its first line, with the count. One pass over the
-/// lines; numbers are parsed only where a word could be non-finite.
-pub(super) fn silent_problems(obj: &[u8], file: FileId) -> Vec<(Span, String)> {
+/// warning per kind, at its first line, with the count. Numbers are parsed
+/// only where a word could be non-finite.
+pub(super) fn scan(obj: &[u8], file: FileId) -> Scan {
     #[derive(Default)]
     struct Seen {
         first: Option<(Span, String)>,
@@ -246,6 +272,8 @@ pub(super) fn silent_problems(obj: &[u8], file: FileId) -> Vec<(Span, String)> {
     }
     let mut counts = Counts::default();
     let (mut short, mut index, mut nonfinite) = (Seen::default(), Seen::default(), Seen::default());
+    // The first impossible texture-coordinate and normal index.
+    let mut impossible: [Option<(Span, String)>; 2] = [None, None];
     for (at, line) in lines(obj) {
         let mut w = words(line);
         match w.next() {
@@ -281,29 +309,43 @@ pub(super) fn silent_problems(obj: &[u8], file: FileId) -> Vec<(Span, String)> {
                 for corner in corners {
                     let parts: Vec<&[u8]> = corner.split(|&b| b == b'/').collect();
                     let attributes = [("texture coordinate", counts.vt), ("normal", counts.vn)];
-                    for (part, (what, count)) in parts.iter().skip(1).zip(attributes) {
-                        if resolve_index(part, count) == Ok(Some(usize::MAX)) {
-                            let text = String::from_utf8_lossy(corner).into_owned();
-                            index.add(line_span(file, at, line), || {
-                                format!("{what} index out of range in `{text}`: the file defines {count} {what}(s) up to this line; ignored")
-                            });
+                    for (k, (part, (what, count))) in
+                        parts.iter().skip(1).zip(attributes).enumerate()
+                    {
+                        if resolve_index(part, count) != Ok(Some(usize::MAX)) {
+                            continue;
                         }
+                        let text = String::from_utf8_lossy(corner).into_owned();
+                        if impossible[k].is_none() && before_start_or_huge(part, count) {
+                            impossible[k] = corner_problem(corner, &counts)
+                                .map(|message| (line_span(file, at, line), message));
+                        }
+                        index.add(line_span(file, at, line), || {
+                            format!("{what} index out of range in `{text}`: the file defines {count} {what}(s) up to this line; ignored")
+                        });
                     }
                 }
             }
             _ => {}
         }
     }
+    let [vt, vn] = impossible;
+    let refused = vt
+        .filter(|_| counts.vt > 0)
+        .or(vn.filter(|_| counts.vn > 0));
     let more = |s: Seen| {
         s.first.map(|(span, msg)| match s.count {
             1 => (span, msg),
             n => (span, format!("{msg} ({n} in all; this is the first)")),
         })
     };
-    [more(short), more(index), more(nonfinite)]
-        .into_iter()
-        .flatten()
-        .collect()
+    Scan {
+        refused,
+        warnings: [more(short), more(index), more(nonfinite)]
+            .into_iter()
+            .flatten()
+            .collect(),
+    }
 }
 
 /// A diagnostic for a tobj error, pointing at the line that caused it.
