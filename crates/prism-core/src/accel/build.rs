@@ -2,6 +2,7 @@
 //! on each axis), built in parallel with rayon for large inputs. Leaves are
 //! ranges of the primitive order the build leaves behind.
 
+use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use rayon::prelude::*;
@@ -231,14 +232,13 @@ impl Box4 {
 pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)> {
     // An indexed collect writes the items in place; filtering while
     // collecting would gather chunks and copy them once more, serially.
-    let mut items: Vec<Item> = bounds
-        .par_iter()
-        .enumerate()
-        .map(|(i, b)| Item {
-            min: b.min.extend(f32::from_bits(i as u32)),
-            max: b.max.extend(0.0),
-        })
-        .collect();
+    // On huge pages: a million triangles' items are 32 MB, which every
+    // level of the build streams through twice.
+    let mut items: Vec<Item> = huge_page_vec(bounds.len());
+    items.par_extend(bounds.par_iter().enumerate().map(|(i, b)| Item {
+        min: b.min.extend(f32::from_bits(i as u32)),
+        max: b.max.extend(0.0),
+    }));
     if !bounds.par_iter().all(can_be_hit) {
         items.retain(|it| can_be_hit(&Box4::of(it).aabb()));
     }

@@ -10,6 +10,7 @@ use super::triangle::PackedTriangles;
 use super::{Aabb, Ray};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
+use crate::kernels::pages::huge_page_vec;
 use crate::kernels::simd::{Kernel, TriLanes, LANES};
 use crate::kernels::{intersect_edges as intersect_triangle_edges, TriHit};
 use crate::scene::{Color, Scene};
@@ -340,10 +341,13 @@ impl World {
                 ),
             ));
         }
-        let tri_bounds: Vec<Aabb> = (0..flat.tris.len())
-            .into_par_iter()
-            .map(|t| flat.tris.bounds(t))
-            .collect();
+        // On huge pages, as the build's items (`accel::build`).
+        let mut tri_bounds: Vec<Aabb> = huge_page_vec(flat.tris.len());
+        tri_bounds.par_extend(
+            (0..flat.tris.len())
+                .into_par_iter()
+                .map(|t| flat.tris.bounds(t)),
+        );
         let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.bounds()).collect();
         let bounds = tri_bounds
             .par_iter()
