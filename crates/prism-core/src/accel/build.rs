@@ -4,7 +4,7 @@
 
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
-use glam::{Vec3, Vec4, Vec4Swizzles};
+use glam::{UVec4, Vec3, Vec4, Vec4Swizzles};
 use rayon::prelude::*;
 
 const BINS: usize = 16;
@@ -42,6 +42,18 @@ impl LeafCost {
             n.div_ceil(self.block)
         };
         blocks as f32 * self.block_cost
+    }
+
+    /// `of` for each lane of `n`: the same integers, converted and
+    /// multiplied alike, so the same bits.
+    #[inline(always)]
+    fn of_lanes(&self, n: UVec4) -> Vec4 {
+        let blocks = if self.block.is_power_of_two() {
+            (n + UVec4::splat(self.block as u32 - 1)) >> self.block.trailing_zeros()
+        } else {
+            n.to_array().map(|k| k.div_ceil(self.block as u32)).into()
+        };
+        blocks.as_vec4() * self.block_cost
     }
 }
 
@@ -212,17 +224,17 @@ impl Box4 {
         2.0 * (p.x + p.y + p.z)
     }
 
-    /// `area` of three boxes at once, lane `k` for box `k`: the same
-    /// operations in the same order, so the same bits.
+    /// `area` of three boxes at once, lane `k` for box `k` (lane 3 is
+    /// zero): the same operations in the same order, so the same bits.
     #[inline(always)]
-    fn areas(boxes: &[Box4; 3]) -> [f32; 3] {
+    fn areas(boxes: &[Box4; 3]) -> Vec4 {
         let [e0, e1, e2] = boxes.map(|b| b.max - b.min);
         let x = Vec4::new(e0.x, e1.x, e2.x, 0.0);
         let y = Vec4::new(e0.y, e1.y, e2.y, 0.0);
         let z = Vec4::new(e0.z, e1.z, e2.z, 0.0);
         let empty = x.cmplt(Vec4::ZERO) | y.cmplt(Vec4::ZERO) | z.cmplt(Vec4::ZERO);
         let area = 2.0 * (x * y + y * z + z * x);
-        Vec4::select(empty, Vec4::ZERO, area).truncate().to_array()
+        Vec4::select(empty, Vec4::ZERO, area)
     }
 }
 
@@ -380,14 +392,19 @@ impl Binning {
         }
     }
 
+    /// The bin of `c` on each axis. `c >= lo` lane by lane (`lo` is the
+    /// minimum over all centroids) and the scale is finite and at most
+    /// BINS / extent, so every lane is finite and in [0, BINS] (plus
+    /// rounding). Clamped to the last bin before truncating, which gives
+    /// the same integers as clamping after (the bound is whole), so that
+    /// all lanes convert at once.
     #[inline]
     fn bins(&self, c: Vec4) -> [usize; 3] {
-        let b = ((c - self.lo) * self.scale).to_array();
-        // SAFETY: `c >= lo` lane by lane (`lo` is the minimum over all
-        // centroids), the scale is finite and at most BINS / extent, so
-        // every lane is finite and in [0, BINS] (plus rounding).
-        let last = self.bins as u32 - 1;
-        [0, 1, 2].map(|a| unsafe { b[a].to_int_unchecked::<u32>() }.min(last) as usize)
+        let b = ((c - self.lo) * self.scale).min(Vec4::splat((self.bins - 1) as f32));
+        let b = truncate_lanes(b);
+        // `& (BINS - 1)` changes nothing (every lane is below BINS) but
+        // lets the compiler drop the bounds checks of the bin arrays.
+        [0, 1, 2].map(|a| b[a] as usize & (BINS - 1))
     }
 
     #[inline]
@@ -396,17 +413,39 @@ impl Binning {
     }
 }
 
-/// Per axis and bin: the box of the items binned there and their count.
+const _: () = assert!(BINS.is_power_of_two());
+
+/// Each lane of `v` truncated towards zero (lanes in `i32` range).
+#[inline(always)]
+fn truncate_lanes(v: Vec4) -> [i32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvttps_epi32, _mm_storeu_si128};
+        let mut out = [0i32; 4];
+        // SAFETY: SSE2 is part of x86_64; the store writes 16 bytes into
+        // `out`, which has 16.
+        unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), _mm_cvttps_epi32(v.into())) };
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        v.to_array().map(|x| x as i32)
+    }
+}
+
+/// Per axis and bin: the box of the items binned there; per bin, the
+/// counts of the three axes as the lanes of one vector (lane 3 unused),
+/// which the SAH sweeps add and compare lane by lane.
 #[derive(Clone, Copy)]
 struct Bins {
     bounds: [[Box4; BINS]; 3],
-    counts: [[u32; BINS]; 3],
+    counts: [UVec4; BINS],
 }
 
 impl Bins {
     const EMPTY: Bins = Bins {
         bounds: [[Box4::EMPTY; BINS]; 3],
-        counts: [[0; BINS]; 3],
+        counts: [UVec4::ZERO; BINS],
     };
 
     #[inline(always)]
@@ -415,16 +454,16 @@ impl Bins {
         let item = Box4::of(it);
         for (axis, &bin) in b.iter().enumerate() {
             self.bounds[axis][bin] = self.bounds[axis][bin].union(item);
-            self.counts[axis][bin] += 1;
+            self.counts[bin][axis] += 1;
         }
     }
 
     fn merge(&mut self, o: &Bins) {
-        for axis in 0..3 {
-            for bin in 0..BINS {
+        for bin in 0..BINS {
+            for axis in 0..3 {
                 self.bounds[axis][bin] = self.bounds[axis][bin].union(o.bounds[axis][bin]);
-                self.counts[axis][bin] += o.counts[axis][bin];
             }
+            self.counts[bin] += o.counts[bin];
         }
     }
 }
@@ -475,51 +514,53 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
                 a
             })?;
     }
-    // Both sweeps take the three axes side by side, their areas in the
-    // lanes of one vector: an area is a chain of dependent operations,
-    // paid once per bin instead of once per bin and axis. The costs are
-    // then compared in the order of a sweep axis by axis, so ties go the
-    // same way.
+    // Both sweeps take the three axes side by side, each bin's areas,
+    // counts and costs in the lanes of one vector: an area is a chain of
+    // dependent operations, paid once per bin instead of once per bin and
+    // axis. The lanes are the scalar operations in the same order (the
+    // same bits), and the costs are then compared in the order of a sweep
+    // axis by axis, so ties go the same way.
     let nb = binning.bins;
-    let mut right_area = [[0.0f32; 3]; BINS];
-    let mut right_n = [[0usize; 3]; BINS];
+    let mut right_area = [Vec4::ZERO; BINS];
+    let mut right_n = [UVec4::ZERO; BINS];
     let mut acc = [Box4::EMPTY; 3];
-    let mut n = [0usize; 3];
+    let mut n = UVec4::ZERO;
     for i in (1..nb).rev() {
-        for axis in 0..3 {
-            acc[axis] = acc[axis].union(bins.bounds[axis][i]);
-            n[axis] += bins.counts[axis][i] as usize;
+        for (axis, a) in acc.iter_mut().enumerate() {
+            *a = a.union(bins.bounds[axis][i]);
         }
+        n += bins.counts[i];
         right_area[i] = Box4::areas(&acc);
         right_n[i] = n;
     }
-    let mut costs = [[None; 3]; BINS];
+    let mut costs = [Vec4::ZERO; BINS];
+    // Bit `axis` of `valid[i]`: both sides of the split before bin `i`
+    // hold items.
+    let mut valid = [0u32; BINS];
     let mut left = [Box4::EMPTY; 3];
-    let mut left_n = [0usize; 3];
+    let mut left_n = UVec4::ZERO;
     for i in 1..nb {
-        for axis in 0..3 {
-            left[axis] = left[axis].union(bins.bounds[axis][i - 1]);
-            left_n[axis] += bins.counts[axis][i - 1] as usize;
+        for (axis, l) in left.iter_mut().enumerate() {
+            *l = l.union(bins.bounds[axis][i - 1]);
         }
+        left_n += bins.counts[i - 1];
         let left_area = Box4::areas(&left);
-        for axis in 0..3 {
-            if left_n[axis] != 0 && right_n[i][axis] != 0 {
-                costs[i][axis] = Some(
-                    left_area[axis] * leaf.of(left_n[axis])
-                        + right_area[i][axis] * leaf.of(right_n[i][axis]),
-                );
-            }
-        }
+        valid[i] = (left_n.cmpne(UVec4::ZERO) & right_n[i].cmpne(UVec4::ZERO)).bitmask() & 0b111;
+        costs[i] = left_area * leaf.of_lanes(left_n) + right_area[i] * leaf.of_lanes(right_n[i]);
     }
     let mut best: Option<(f32, usize, usize)> = None;
+    // Indexed: the zipped-iterator form of the inner loop compiled to 7 %
+    // more build instructions (callgrind, ico80k).
+    #[allow(clippy::needless_range_loop)]
     for axis in 0..3 {
         if binning.scale[axis] == 0.0 {
             continue;
         }
-        for (i, bin_costs) in costs.iter().enumerate().take(nb).skip(1) {
-            let Some(cost) = bin_costs[axis] else {
+        for i in 1..nb {
+            if valid[i] >> axis & 1 == 0 {
                 continue;
-            };
+            }
+            let cost = costs[i][axis];
             match best {
                 Some((c, _, _)) if c <= cost => {}
                 _ => best = Some((cost, axis, i)),
@@ -598,6 +639,48 @@ mod tests {
         assert_eq!([2, 3, 4, 7].map(|n| threes.of(n)), [1.0, 1.0, 2.0, 3.0]);
     }
 
+    #[test]
+    fn leaf_costs_of_lanes_are_each_lane_cost_bit_for_bit() {
+        let counts = [0u32, 1, 7, 8, 9, 1000, (1 << 24) + 1, 123_456_789];
+        for cost in [(8, 2.0), (1, 2.2), (4, 0.3), (3, 1.0)] {
+            let leaf = LeafCost {
+                block: cost.0,
+                block_cost: cost.1,
+            };
+            for window in counts.windows(4) {
+                let lanes = leaf.of_lanes(UVec4::from_slice(window)).to_array();
+                let each = [0, 1, 2, 3].map(|k| leaf.of(window[k] as usize).to_bits());
+                assert_eq!(lanes.map(f32::to_bits), each, "{window:?} {cost:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn binning_all_axes_at_once_agrees_with_one_axis_at_a_time() {
+        // The sweeps bin with `bins`, the partition with `bin`: a
+        // disagreement would send items to the wrong side of a split.
+        let centroids = Box4 {
+            min: Vec4::new(-1.0, 0.0, 1e-6, 0.0),
+            max: Vec4::new(3.0, 1e-30, 1e6, 0.0),
+        };
+        for count in [2, 5, 16, 1000] {
+            let binning = Binning::new(&centroids, count);
+            let mut x = 0.123_f32;
+            for _ in 0..2000 {
+                // Points spread over the box, its corners included.
+                x = (x * 3.7 + 0.31).fract();
+                let t = Vec4::new(x, (x * 7.0).fract(), (x * 13.0).fract(), 0.0);
+                let t = Vec4::select(t.cmplt(Vec4::splat(0.05)), Vec4::ZERO, t);
+                let t = Vec4::select(t.cmpgt(Vec4::splat(0.95)), Vec4::ONE, t);
+                let c = centroids.min + (centroids.max - centroids.min) * t;
+                for (axis, bin) in binning.bins(c).into_iter().enumerate() {
+                    assert_eq!(bin, binning.bin(c, axis), "{c:?} {count}");
+                    assert!(bin < binning.bins);
+                }
+            }
+        }
+    }
+
     fn box4(min: [f32; 3], max: [f32; 3]) -> Box4 {
         Box4 {
             min: Vec3::from(min).extend(0.0),
@@ -622,7 +705,8 @@ mod tests {
         for window in [[0, 1, 2], [3, 4, 5], [5, 0, 3], [2, 2, 4]] {
             let three = window.map(|k| boxes[k]);
             let expected = three.map(|b| b.area().to_bits());
-            assert_eq!(Box4::areas(&three).map(f32::to_bits), expected);
+            let lanes = Box4::areas(&three).to_array();
+            assert_eq!([0, 1, 2].map(|k| lanes[k].to_bits()), expected);
         }
     }
 }
