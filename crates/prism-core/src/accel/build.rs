@@ -328,7 +328,8 @@ fn build_range(items: &mut [Item], r: Range, cost: LeafCost) -> Built {
     let sides = match split {
         Some(Decision::Leaf) => return leaf,
         Some(Decision::Split(axis, bin)) => {
-            let (mid, sides) = partition(items, |it| binning.bin(it.centroid2(), axis) < bin);
+            let left = binning.below(axis, bin);
+            let (mid, sides) = partition(items, |it| left(it.centroid2()));
             if mid == 0 || mid == count {
                 median_split(items, widest)
             } else {
@@ -407,9 +408,14 @@ impl Binning {
         [0, 1, 2].map(|a| b[a] as usize & (BINS - 1))
     }
 
-    #[inline]
-    fn bin(&self, c: Vec4, axis: usize) -> usize {
-        (((c[axis] - self.lo[axis]) * self.scale[axis]) as usize).min(self.bins - 1)
+    /// Whether a centroid's bin on `axis` is below `bin` (`1..bins`), as
+    /// `bins` would place it: the scaled coordinate against the bin's
+    /// start, without converting it (`trunc(x) < k` exactly when `x < k`
+    /// for `x >= 0` and whole `k`; the clamp to the last bin cannot change
+    /// the answer, as `bin` is at most the last bin).
+    fn below(&self, axis: usize, bin: usize) -> impl Fn(Vec4) -> bool {
+        let (lo, scale, start) = (self.lo, self.scale, Vec4::splat(bin as f32));
+        move |c| ((c - lo) * scale).cmplt(start).bitmask() >> axis & 1 == 1
     }
 }
 
@@ -656,8 +662,8 @@ mod tests {
     }
 
     #[test]
-    fn binning_all_axes_at_once_agrees_with_one_axis_at_a_time() {
-        // The sweeps bin with `bins`, the partition with `bin`: a
+    fn the_partition_sends_items_where_the_sweeps_binned_them() {
+        // The sweeps bin with `bins`, the partition asks `below`: a
         // disagreement would send items to the wrong side of a split.
         let centroids = Box4 {
             min: Vec4::new(-1.0, 0.0, 1e-6, 0.0),
@@ -674,8 +680,11 @@ mod tests {
                 let t = Vec4::select(t.cmpgt(Vec4::splat(0.95)), Vec4::ONE, t);
                 let c = centroids.min + (centroids.max - centroids.min) * t;
                 for (axis, bin) in binning.bins(c).into_iter().enumerate() {
-                    assert_eq!(bin, binning.bin(c, axis), "{c:?} {count}");
                     assert!(bin < binning.bins);
+                    for split in 1..binning.bins {
+                        let below = binning.below(axis, split)(c);
+                        assert_eq!(below, bin < split, "{c:?} {count} {axis} {split}");
+                    }
                 }
             }
         }
