@@ -4,7 +4,7 @@
 
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
-use glam::{UVec4, Vec3, Vec4, Vec4Swizzles};
+use glam::{Vec3, Vec4, Vec4Swizzles};
 use rayon::prelude::*;
 
 const BINS: usize = 16;
@@ -47,13 +47,80 @@ impl LeafCost {
     /// `of` for each lane of `n`: the same integers, converted and
     /// multiplied alike, so the same bits.
     #[inline(always)]
-    fn of_lanes(&self, n: UVec4) -> Vec4 {
+    fn of_lanes(&self, n: Counts) -> Vec4 {
         let blocks = if self.block.is_power_of_two() {
-            (n + UVec4::splat(self.block as u32 - 1)) >> self.block.trailing_zeros()
+            n.plus_shifted(self.block as i32 - 1, self.block.trailing_zeros())
         } else {
-            n.to_array().map(|k| k.div_ceil(self.block as u32)).into()
+            let [a, b, c, d] = n.0.map(|k| (k as u32).div_ceil(self.block as u32) as f32);
+            Vec4::new(a, b, c, d)
         };
-        blocks.as_vec4() * self.block_cost
+        blocks * self.block_cost
+    }
+}
+
+/// Item counts of the three axes (lane 3 unused), added, tested and
+/// converted lane by lane: in one SSE2 register on x86_64, where glam's
+/// integer vectors would be handled a lane at a time. Counts stay below
+/// `MAX_PRIMITIVES` (2^28), so signed lanes hold them and convert to `f32`
+/// as an unsigned conversion would.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(16))]
+struct Counts([i32; 4]);
+
+#[cfg(target_arch = "x86_64")]
+mod counts_sse2 {
+    use super::Counts;
+    use glam::Vec4;
+    use std::arch::x86_64::*;
+
+    // SAFETY (every function): SSE2 is part of x86_64, and `Counts` is
+    // 16 bytes aligned to 16, the layout of `__m128i`.
+    fn m(c: Counts) -> __m128i {
+        unsafe { std::mem::transmute(c) }
+    }
+    fn c(m: __m128i) -> Counts {
+        unsafe { std::mem::transmute(m) }
+    }
+
+    impl Counts {
+        #[inline(always)]
+        pub(super) fn add(self, o: Counts) -> Counts {
+            c(unsafe { _mm_add_epi32(m(self), m(o)) })
+        }
+
+        /// Bit `k` set when lane `k` is not zero.
+        #[inline(always)]
+        pub(super) fn nonzero(self) -> u32 {
+            let zero = unsafe { _mm_cmpeq_epi32(m(self), _mm_setzero_si128()) };
+            !(unsafe { _mm_movemask_ps(_mm_castsi128_ps(zero)) }) as u32 & 0b1111
+        }
+
+        /// `(lane + add) >> shift` of each lane, as `f32`.
+        #[inline(always)]
+        pub(super) fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
+            unsafe {
+                let n = _mm_add_epi32(m(self), _mm_set1_epi32(add));
+                let n = _mm_srl_epi32(n, _mm_cvtsi32_si128(shift as i32));
+                _mm_cvtepi32_ps(n).into()
+            }
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Counts {
+    fn add(self, o: Counts) -> Counts {
+        Counts([0, 1, 2, 3].map(|k| self.0[k] + o.0[k]))
+    }
+
+    fn nonzero(self) -> u32 {
+        (0..4)
+            .filter(|&k| self.0[k] != 0)
+            .fold(0, |m, k| m | 1 << k)
+    }
+
+    fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
+        Vec4::from_array(self.0.map(|k| ((k + add) >> shift) as f32))
     }
 }
 
@@ -445,13 +512,13 @@ fn truncate_lanes(v: Vec4) -> [i32; 4] {
 #[derive(Clone, Copy)]
 struct Bins {
     bounds: [[Box4; BINS]; 3],
-    counts: [UVec4; BINS],
+    counts: [Counts; BINS],
 }
 
 impl Bins {
     const EMPTY: Bins = Bins {
         bounds: [[Box4::EMPTY; BINS]; 3],
-        counts: [UVec4::ZERO; BINS],
+        counts: [Counts([0; 4]); BINS],
     };
 
     #[inline(always)]
@@ -460,7 +527,7 @@ impl Bins {
         let item = Box4::of(it);
         for (axis, &bin) in b.iter().enumerate() {
             self.bounds[axis][bin] = self.bounds[axis][bin].union(item);
-            self.counts[bin][axis] += 1;
+            self.counts[bin].0[axis] += 1;
         }
     }
 
@@ -469,7 +536,7 @@ impl Bins {
             for axis in 0..3 {
                 self.bounds[axis][bin] = self.bounds[axis][bin].union(o.bounds[axis][bin]);
             }
-            self.counts[bin] += o.counts[bin];
+            self.counts[bin] = self.counts[bin].add(o.counts[bin]);
         }
     }
 }
@@ -528,14 +595,14 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
     // axis by axis, so ties go the same way.
     let nb = binning.bins;
     let mut right_area = [Vec4::ZERO; BINS];
-    let mut right_n = [UVec4::ZERO; BINS];
+    let mut right_n = [Counts::default(); BINS];
     let mut acc = [Box4::EMPTY; 3];
-    let mut n = UVec4::ZERO;
+    let mut n = Counts::default();
     for i in (1..nb).rev() {
         for (axis, a) in acc.iter_mut().enumerate() {
             *a = a.union(bins.bounds[axis][i]);
         }
-        n += bins.counts[i];
+        n = n.add(bins.counts[i]);
         right_area[i] = Box4::areas(&acc);
         right_n[i] = n;
     }
@@ -544,14 +611,14 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
     // hold items.
     let mut valid = [0u32; BINS];
     let mut left = [Box4::EMPTY; 3];
-    let mut left_n = UVec4::ZERO;
+    let mut left_n = Counts::default();
     for i in 1..nb {
         for (axis, l) in left.iter_mut().enumerate() {
             *l = l.union(bins.bounds[axis][i - 1]);
         }
-        left_n += bins.counts[i - 1];
+        left_n = left_n.add(bins.counts[i - 1]);
         let left_area = Box4::areas(&left);
-        valid[i] = (left_n.cmpne(UVec4::ZERO) & right_n[i].cmpne(UVec4::ZERO)).bitmask() & 0b111;
+        valid[i] = left_n.nonzero() & right_n[i].nonzero() & 0b111;
         costs[i] = left_area * leaf.of_lanes(left_n) + right_area[i] * leaf.of_lanes(right_n[i]);
     }
     let mut best: Option<(f32, usize, usize)> = None;
@@ -647,18 +714,31 @@ mod tests {
 
     #[test]
     fn leaf_costs_of_lanes_are_each_lane_cost_bit_for_bit() {
-        let counts = [0u32, 1, 7, 8, 9, 1000, (1 << 24) + 1, 123_456_789];
+        let counts = [0i32, 1, 7, 8, 9, 1000, (1 << 24) + 1, 123_456_789];
         for cost in [(8, 2.0), (1, 2.2), (4, 0.3), (3, 1.0)] {
             let leaf = LeafCost {
                 block: cost.0,
                 block_cost: cost.1,
             };
             for window in counts.windows(4) {
-                let lanes = leaf.of_lanes(UVec4::from_slice(window)).to_array();
+                let lanes = leaf.of_lanes(Counts(window.try_into().unwrap())).to_array();
                 let each = [0, 1, 2, 3].map(|k| leaf.of(window[k] as usize).to_bits());
                 assert_eq!(lanes.map(f32::to_bits), each, "{window:?} {cost:?}");
             }
         }
+    }
+
+    #[test]
+    fn counts_add_and_test_lane_by_lane() {
+        let a = Counts([0, 1, 1 << 27, 5]);
+        let b = Counts([0, 2, (1 << 27) + 3, 0]);
+        assert_eq!(a.add(b), Counts([0, 3, (1 << 28) + 3, 5]));
+        assert_eq!(a.nonzero(), 0b1110);
+        assert_eq!(Counts::default().nonzero(), 0);
+        assert_eq!(
+            a.plus_shifted(7, 3).to_array(),
+            [0.0, 1.0, (1 << 24) as f32, 1.0]
+        );
     }
 
     #[test]
