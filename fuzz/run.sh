@@ -48,10 +48,13 @@ for t in "${targets[@]}"; do
   # committed seeds keep every format's structure within that.
   max_len=65536
   [ "$t" = texture ] && max_len=8192
+  # The timeout is wall time: a fuzzer at the lowest priority beside a
+  # build can get no CPU for seconds, and inputs that run in a fraction of
+  # a second alone were reported at 10 s. A hang still ends the run.
   echo "== fuzz $t for ${seconds}s"
   rc=0
   cargo +nightly fuzz run "$t" "corpus/$t" -- \
-    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+    -max_total_time="$seconds" -max_len="$max_len" -timeout=30 -rss_limit_mb=2048 \
     -print_final_stats=1 ${dict:+-dict=$dict} >"corpus/$t.log" 2>&1 || rc=$?
   grep -E '^#[0-9]+ *(INITED|DONE)|stat::number_of_executed_units|SUMMARY|Test unit written' "corpus/$t.log" || true
   [ "$rc" -eq 0 ] || { tail -n 40 "corpus/$t.log" >&2; echo "fuzz: $t failed (fuzz/corpus/$t.log)" >&2; exit 1; }
