@@ -2,9 +2,12 @@
 //! on each axis), built in parallel with rayon for large inputs. Leaves are
 //! ranges of the primitive order the build leaves behind.
 
+mod lanes;
+
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
 use glam::{Vec3, Vec4, Vec4Swizzles};
+use lanes::{truncate_lanes, Counts};
 use rayon::prelude::*;
 
 const BINS: usize = 16;
@@ -55,72 +58,6 @@ impl LeafCost {
             Vec4::new(a, b, c, d)
         };
         blocks * self.block_cost
-    }
-}
-
-/// Item counts of the three axes (lane 3 unused), added, tested and
-/// converted lane by lane: in one SSE2 register on x86_64, where glam's
-/// integer vectors would be handled a lane at a time. Counts stay below
-/// `MAX_PRIMITIVES` (2^28), so signed lanes hold them and convert to `f32`
-/// as an unsigned conversion would.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(16))]
-struct Counts([i32; 4]);
-
-#[cfg(target_arch = "x86_64")]
-mod counts_sse2 {
-    use super::Counts;
-    use glam::Vec4;
-    use std::arch::x86_64::*;
-
-    // SAFETY (every function): SSE2 is part of x86_64, and `Counts` is
-    // 16 bytes aligned to 16, the layout of `__m128i`.
-    fn m(c: Counts) -> __m128i {
-        unsafe { std::mem::transmute(c) }
-    }
-    fn c(m: __m128i) -> Counts {
-        unsafe { std::mem::transmute(m) }
-    }
-
-    impl Counts {
-        #[inline(always)]
-        pub(super) fn add(self, o: Counts) -> Counts {
-            c(unsafe { _mm_add_epi32(m(self), m(o)) })
-        }
-
-        /// Bit `k` set when lane `k` is not zero.
-        #[inline(always)]
-        pub(super) fn nonzero(self) -> u32 {
-            let zero = unsafe { _mm_cmpeq_epi32(m(self), _mm_setzero_si128()) };
-            !(unsafe { _mm_movemask_ps(_mm_castsi128_ps(zero)) }) as u32 & 0b1111
-        }
-
-        /// `(lane + add) >> shift` of each lane, as `f32`.
-        #[inline(always)]
-        pub(super) fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
-            unsafe {
-                let n = _mm_add_epi32(m(self), _mm_set1_epi32(add));
-                let n = _mm_srl_epi32(n, _mm_cvtsi32_si128(shift as i32));
-                _mm_cvtepi32_ps(n).into()
-            }
-        }
-    }
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-impl Counts {
-    fn add(self, o: Counts) -> Counts {
-        Counts([0, 1, 2, 3].map(|k| self.0[k] + o.0[k]))
-    }
-
-    fn nonzero(self) -> u32 {
-        (0..4)
-            .filter(|&k| self.0[k] != 0)
-            .fold(0, |m, k| m | 1 << k)
-    }
-
-    fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
-        Vec4::from_array(self.0.map(|k| ((k + add) >> shift) as f32))
     }
 }
 
@@ -488,24 +425,6 @@ impl Binning {
 
 const _: () = assert!(BINS.is_power_of_two());
 
-/// Each lane of `v` truncated towards zero (lanes in `i32` range).
-#[inline(always)]
-fn truncate_lanes(v: Vec4) -> [i32; 4] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_cvttps_epi32, _mm_storeu_si128};
-        let mut out = [0i32; 4];
-        // SAFETY: SSE2 is part of x86_64; the store writes 16 bytes into
-        // `out`, which has 16.
-        unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), _mm_cvttps_epi32(v.into())) };
-        out
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        v.to_array().map(|x| x as i32)
-    }
-}
-
 /// Per axis and bin: the box of the items binned there; per bin, the
 /// counts of the three axes as the lanes of one vector (lane 3 unused),
 /// which the SAH sweeps add and compare lane by lane.
@@ -726,19 +645,6 @@ mod tests {
                 assert_eq!(lanes.map(f32::to_bits), each, "{window:?} {cost:?}");
             }
         }
-    }
-
-    #[test]
-    fn counts_add_and_test_lane_by_lane() {
-        let a = Counts([0, 1, 1 << 27, 5]);
-        let b = Counts([0, 2, (1 << 27) + 3, 0]);
-        assert_eq!(a.add(b), Counts([0, 3, (1 << 28) + 3, 5]));
-        assert_eq!(a.nonzero(), 0b1110);
-        assert_eq!(Counts::default().nonzero(), 0);
-        assert_eq!(
-            a.plus_shifted(7, 3).to_array(),
-            [0.0, 1.0, (1 << 24) as f32, 1.0]
-        );
     }
 
     #[test]

@@ -28,16 +28,19 @@ struct Library {
     error: Option<String>,
 }
 
+/// How tobj reads a file: one index per corner, polygons as triangle
+/// fans, points and lines left out.
+const TOBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
+    single_index: true,
+    triangulate: true,
+    ignore_points: true,
+    ignore_lines: true,
+};
+
 pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Diagnostic> {
     let _ = role; // mesh files carry no camera or lights
     let bytes = ctx.bytes(file);
     let libraries = RefCell::new(Vec::new());
-    let options = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
     let scan = locate::scan(&bytes, file);
     if let Some((span, message)) = scan.refused {
         return Err(Diagnostic::error(span, message));
@@ -47,7 +50,7 @@ pub fn read(ctx: &mut LoadContext, file: FileId, role: Role) -> Result<Part, Dia
         // `scan` keeps the inputs known to panic inside tobj away from it;
         // should another one exist, the file is refused, not the process.
         std::panic::catch_unwind(AssertUnwindSafe(|| {
-            tobj::load_obj_buf(&mut &bytes[..], &options, |name| {
+            tobj::load_obj_buf(&mut &bytes[..], &TOBJ_OPTIONS, |name| {
                 load_library(ctx, file, name, &libraries)
             })
         }))
@@ -636,15 +639,10 @@ mod tests {
                 "{text}"
             );
         }
-        let options = tobj::LoadOptions {
-            single_index: true,
-            triangulate: true,
-            ..Default::default()
-        };
         for text in refused.iter().map(|(t, ..)| t).chain(&passed) {
             if super::locate::scan(text.as_bytes(), 0).refused.is_none() {
                 let read = std::panic::catch_unwind(|| {
-                    tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+                    tobj::load_obj_buf(&mut text.as_bytes(), &super::TOBJ_OPTIONS, |_| {
                         Err(tobj::LoadError::OpenFileFailed)
                     })
                 });

@@ -123,9 +123,10 @@ struct Counts {
     vn: usize,
 }
 
-/// Resolves a 1-based or negative (relative) OBJ index against `count`
-/// entries read so far.
-fn resolve_index(text: &[u8], count: usize) -> Result<Option<usize>, ()> {
+/// The 0-based position a 1-based or negative (relative) OBJ index names
+/// against `count` entries read so far, in range or not; `None` for an
+/// empty index, `Err` for one that is not an integer.
+fn index_position(text: &[u8], count: usize) -> Result<Option<i64>, ()> {
     if text.is_empty() {
         return Ok(None);
     }
@@ -133,11 +134,19 @@ fn resolve_index(text: &[u8], count: usize) -> Result<Option<usize>, ()> {
         .ok()
         .and_then(|s| s.parse().ok())
         .ok_or(())?;
-    let resolved = if i < 0 { count as i64 + i } else { i - 1 };
-    if resolved < 0 || resolved >= count as i64 {
-        return Ok(Some(usize::MAX));
-    }
-    Ok(Some(resolved as usize))
+    Ok(Some(if i < 0 { count as i64 + i } else { i - 1 }))
+}
+
+/// Resolves an OBJ index against `count` entries read so far:
+/// `usize::MAX` when it is out of range.
+fn resolve_index(text: &[u8], count: usize) -> Result<Option<usize>, ()> {
+    Ok(index_position(text, count)?.map(|p| {
+        if (0..count as i64).contains(&p) {
+            p as usize
+        } else {
+            usize::MAX
+        }
+    }))
 }
 
 /// What is wrong with one face corner `v[/vt[/vn]]`, if anything.
@@ -236,19 +245,6 @@ pub(super) struct Scan {
     pub warnings: Vec<(Span, String)>,
 }
 
-/// Whether an attribute index resolves outside every table: before the
-/// first entry, or past any table a file within the size cap can hold.
-fn before_start_or_huge(text: &[u8], count: usize) -> bool {
-    let Some(i) = std::str::from_utf8(text)
-        .ok()
-        .and_then(|s| s.parse::<i64>().ok())
-    else {
-        return false;
-    };
-    let resolved = if i < 0 { count as i64 + i } else { i - 1 };
-    !(0..1 << 32).contains(&resolved)
-}
-
 /// One pass over the lines: the face tobj must not see ([`Scan::refused`]),
 /// and what tobj accepts without a word: faces of fewer than three corners
 /// (dropped), texture-coordinate or normal indices out of range (tobj's
@@ -312,15 +308,21 @@ pub(super) fn scan(obj: &[u8], file: FileId) -> Scan {
                     for (k, (part, (what, count))) in
                         parts.iter().skip(1).zip(attributes).enumerate()
                     {
-                        if resolve_index(part, count) != Ok(Some(usize::MAX)) {
+                        let Ok(Some(position)) = index_position(part, count) else {
+                            continue;
+                        };
+                        if (0..count as i64).contains(&position) {
                             continue;
                         }
-                        let text = String::from_utf8_lossy(corner).into_owned();
-                        if impossible[k].is_none() && before_start_or_huge(part, count) {
+                        // Before the first entry, or past any table a file
+                        // within the size cap can hold.
+                        let impossible_here = !(0..1 << 32).contains(&position);
+                        if impossible[k].is_none() && impossible_here {
                             impossible[k] = corner_problem(corner, &counts)
                                 .map(|message| (line_span(file, at, line), message));
                         }
                         index.add(line_span(file, at, line), || {
+                            let text = String::from_utf8_lossy(corner);
                             format!("{what} index out of range in `{text}`: the file defines {count} {what}(s) up to this line; ignored")
                         });
                     }
