@@ -9,6 +9,7 @@ use crate::kernels::Aabb;
 use glam::{Vec3, Vec4, Vec4Swizzles};
 use lanes::{truncate_lanes, Counts};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 const BINS: usize = 16;
 /// Leaves never hold more primitives than this, so a leaf fits one 8-lane
@@ -242,20 +243,34 @@ impl Box4 {
     }
 }
 
-/// The binary tree over `bounds[i]` for primitive `i` and the primitive
-/// order its leaves index; empty or non-finite bounds are left out (they
-/// can never be hit). `None` when nothing is left.
-pub fn build_binary(bounds: &[Aabb], cost: LeafCost) -> Option<(Built, Vec<u32>)> {
+/// The binary tree over `bound(i)` for primitives `0..count` and the
+/// primitive order its leaves index; empty or non-finite bounds are left
+/// out (they can never be hit). `None` when nothing is left. The boxes are
+/// asked for once each, in parallel, straight into the build's items (a
+/// million triangles' boxes kept apart first were 31 MB more to allocate,
+/// write and read).
+pub fn build_binary(
+    count: usize,
+    bound: impl Fn(usize) -> Aabb + Sync,
+    cost: LeafCost,
+) -> Option<(Built, Vec<u32>)> {
     // An indexed collect writes the items in place; filtering while
     // collecting would gather chunks and copy them once more, serially.
-    // On huge pages: a million triangles' items are 32 MB, which every
+    // On huge pages: a million triangles' items are 42 MB, which every
     // level of the build streams through twice.
-    let mut items: Vec<Item> = huge_page_vec(bounds.len());
-    items.par_extend(bounds.par_iter().enumerate().map(|(i, b)| Item {
-        min: b.min.extend(f32::from_bits(i as u32)),
-        max: b.max.extend(0.0),
+    let mut items: Vec<Item> = huge_page_vec(count);
+    let unhittable = AtomicBool::new(false);
+    items.par_extend((0..count).into_par_iter().map(|i| {
+        let b = bound(i);
+        if !can_be_hit(&b) {
+            unhittable.store(true, Ordering::Relaxed);
+        }
+        Item {
+            min: b.min.extend(f32::from_bits(i as u32)),
+            max: b.max.extend(0.0),
+        }
     }));
-    if !bounds.par_iter().all(can_be_hit) {
+    if unhittable.into_inner() {
         items.retain(|it| can_be_hit(&Box4::of(it).aabb()));
     }
     if items.is_empty() {

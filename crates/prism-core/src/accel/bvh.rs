@@ -66,23 +66,45 @@ pub trait Visitor {
     fn any<K: Kernel>(&mut self, start: u32, count: u32) -> bool;
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Bvh {
     nodes: Vec<Node>,
     /// The root: a node, a leaf, or `None` for an empty tree.
     root: Option<Ref>,
+    /// The union of the boxes of the primitives the tree holds (empty for
+    /// an empty tree).
+    bounds: Aabb,
+}
+
+impl Default for Bvh {
+    fn default() -> Bvh {
+        Bvh {
+            nodes: Vec::new(),
+            root: None,
+            bounds: Aabb::EMPTY,
+        }
+    }
 }
 
 impl Bvh {
-    /// Builds over `bounds[i]` for primitive `i` and returns the primitive
-    /// order the leaves index. Empty or non-finite bounds are left out
-    /// (they can never be hit); so is everything when there are more than
-    /// `MAX_PRIMITIVES` (callers check first).
+    /// Builds over `bounds[i]` for primitive `i`; see `build_by`.
     pub fn build(bounds: &[Aabb], cost: LeafCost) -> (Bvh, Vec<u32>) {
-        if bounds.len() > MAX_PRIMITIVES {
+        Bvh::build_by(bounds.len(), |i| bounds[i], cost)
+    }
+
+    /// Builds over `bound(i)` for primitives `0..count` and returns the
+    /// primitive order the leaves index. Empty or non-finite bounds are
+    /// left out (they can never be hit); so is everything when there are
+    /// more than `MAX_PRIMITIVES` (callers check first).
+    pub fn build_by(
+        count: usize,
+        bound: impl Fn(usize) -> Aabb + Sync,
+        cost: LeafCost,
+    ) -> (Bvh, Vec<u32>) {
+        if count > MAX_PRIMITIVES {
             return (Bvh::default(), Vec::new());
         }
-        let Some((root, order)) = build_binary(bounds, cost) else {
+        let Some((root, order)) = build_binary(count, bound, cost) else {
             return (Bvh::default(), Vec::new());
         };
         let mut bvh = Bvh {
@@ -90,10 +112,17 @@ impl Bvh {
             // children per node); what is not used is given back.
             nodes: huge_page_vec(order.len() / 32 + 1),
             root: None,
+            bounds: root.bounds(),
         };
         bvh.root = Some(bvh.collapse(&root));
         bvh.nodes.shrink_to_fit();
         (bvh, order)
+    }
+
+    /// The union of the boxes of the primitives the tree holds: of every
+    /// box it was built over when none was left out.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
     }
 
     /// Emits `node` (and below) as wide nodes; returns its reference.

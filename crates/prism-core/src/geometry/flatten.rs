@@ -12,6 +12,7 @@ use super::triangle::TriangleSet;
 use crate::diagnostics::{Diagnostic, Span};
 use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
 use glam::{DMat3, DMat4, Vec2, Vec3};
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Instances may nest this deep (a chain of includes); beyond it the scene
@@ -386,7 +387,11 @@ impl<'a> Flattener<'a> {
     }
 
     /// Places the triangles' vertices in world space (each used vertex once
-    /// per placement) and appends the index triples.
+    /// per placement, numbered in the order the triangles first use them)
+    /// and appends the index triples. The numbering is one serial pass over
+    /// the triangles that touches only indices; the vertices are then
+    /// transformed in parallel (on a million-triangle mesh that pass was a
+    /// tenth of the world's build, all of it on one thread).
     fn add_triangles(
         &mut self,
         mesh_id: u32,
@@ -410,6 +415,9 @@ impl<'a> Flattener<'a> {
         if !directives && !tris.is_empty() {
             self.out.origins.faces_from(self.out.objects);
         }
+        let first = self.out.tris.positions.len();
+        // The mesh vertex of each world vertex this placement adds.
+        let mut placed: Vec<u32> = Vec::new();
         for (k, tri) in tris.iter().enumerate() {
             let object = self.next_object();
             if directives {
@@ -419,14 +427,18 @@ impl<'a> Flattener<'a> {
             if !in_range || !linear_ok {
                 continue;
             }
-            let mut idx = [0u32; 3];
-            for (k, &v) in tri.v.iter().enumerate() {
-                idx[k] = self.place_vertex(mesh, v as usize, matrix, normal_matrix.as_ref());
-            }
-            let set = &mut self.out.tris;
-            set.indices.push(idx);
-            set.materials.push(tri.material);
-            set.objects.push(object);
+            let idx = tri.v.map(|v| {
+                let index = &mut self.remap[v as usize];
+                if *index == u32::MAX {
+                    *index = (first + placed.len()) as u32;
+                    placed.push(v);
+                }
+                *index
+            });
+            self.out.tris.push(idx, tri.material, object);
+        }
+        if let Some(nm) = normal_matrix.filter(|_| !placed.is_empty()) {
+            place_vertices(&mut self.out.tris, mesh, &placed, matrix, &nm);
         }
         Ok(())
     }
@@ -436,8 +448,6 @@ impl<'a> Flattener<'a> {
     fn reserve_for(&mut self, mesh: &Mesh, tris: usize) {
         let set = &mut self.out.tris;
         set.indices.reserve(tris);
-        set.materials.reserve(tris);
-        set.objects.reserve(tris);
         let vertices = mesh.positions.len().min(tris.saturating_mul(3));
         set.positions.reserve(vertices);
         if !mesh.normals.is_empty() {
@@ -447,38 +457,43 @@ impl<'a> Flattener<'a> {
             set.uvs.reserve(vertices);
         }
     }
+}
 
-    fn place_vertex(
-        &mut self,
-        mesh: &Mesh,
-        v: usize,
-        matrix: DMat4,
-        nm: Option<&NormalMatrix>,
-    ) -> u32 {
-        if self.remap[v] != u32::MAX {
-            return self.remap[v];
-        }
-        let set = &mut self.out.tris;
-        let index = set.positions.len() as u32;
-        let p = matrix.transform_point3(mesh.positions[v].as_dvec3());
-        set.positions.push(p.as_vec3());
-        if !mesh.normals.is_empty() {
-            if set.normals.len() < index as usize {
-                set.normals.resize(index as usize, Vec3::ZERO);
-            }
-            let n = mesh.normals.get(v).copied().unwrap_or(Vec3::ZERO);
-            set.normals.push(nm.map_or(Vec3::ZERO, |m| m.apply(n)));
-        }
-        if !mesh.uvs.is_empty() {
-            if set.uvs.len() < index as usize {
-                set.uvs.resize(index as usize, Vec2::ZERO);
-            }
-            set.uvs.push(mesh.uvs.get(v).copied().unwrap_or(Vec2::ZERO));
-        }
-        self.remap[v] = index;
-        index
+/// Appends the world-space positions of `mesh`'s vertices `placed` (and
+/// their normals and uvs when the mesh has them; a mesh placed after ones
+/// without gives the earlier vertices zero normals and uvs first).
+fn place_vertices(
+    set: &mut TriangleSet,
+    mesh: &Mesh,
+    placed: &[u32],
+    matrix: DMat4,
+    nm: &NormalMatrix,
+) {
+    let first = set.positions.len();
+    let vertices = placed.par_iter().with_min_len(PARALLEL_VERTICES);
+    set.positions.par_extend(vertices.clone().map(|&v| {
+        matrix
+            .transform_point3(mesh.positions[v as usize].as_dvec3())
+            .as_vec3()
+    }));
+    if !mesh.normals.is_empty() {
+        set.normals.resize(first, Vec3::ZERO);
+        set.normals.par_extend(
+            vertices
+                .clone()
+                .map(|&v| nm.apply(mesh.normals.get(v as usize).copied().unwrap_or(Vec3::ZERO))),
+        );
+    }
+    if !mesh.uvs.is_empty() {
+        set.uvs.resize(first, Vec2::ZERO);
+        set.uvs
+            .par_extend(vertices.map(|&v| mesh.uvs.get(v as usize).copied().unwrap_or(Vec2::ZERO)));
     }
 }
+
+/// Vertices per parallel task when placing a mesh: small meshes stay on
+/// the calling thread.
+const PARALLEL_VERTICES: usize = 1 << 14;
 
 /// Takes vertex normals to world space: the inverse transpose divided by
 /// the (signed) cube root of its determinant. Without that factor the

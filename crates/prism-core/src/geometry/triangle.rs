@@ -26,13 +26,28 @@ pub struct TriangleSet {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub indices: Vec<[u32; 3]>,
-    pub materials: Vec<u32>,
-    pub objects: Vec<u32>,
+    materials: IdRuns<0>,
+    objects: IdRuns<1>,
 }
 
 impl TriangleSet {
     pub fn len(&self) -> usize {
         self.indices.len()
+    }
+
+    /// Appends a triangle: its corners' indices into `positions`.
+    pub fn push(&mut self, corners: [u32; 3], material: u32, object: u32) {
+        self.materials.push(self.indices.len(), material);
+        self.objects.push(self.indices.len(), object);
+        self.indices.push(corners);
+    }
+
+    pub fn material(&self, tri: usize) -> u32 {
+        self.materials.get(tri)
+    }
+
+    pub fn object(&self, tri: usize) -> u32 {
+        self.objects.get(tri)
     }
 
     pub fn vertices(&self, tri: usize) -> [Vec3; 3] {
@@ -47,6 +62,36 @@ impl TriangleSet {
     pub fn bounds(&self, tri: usize) -> Aabb {
         let [a, b, c] = self.vertices(tri);
         Aabb::EMPTY.grow(a).grow(b).grow(c)
+    }
+}
+
+/// Per-triangle ids as runs `(first triangle, its id)`: within a run each
+/// triangle's id is the one before plus `STEP` (0 for materials, which
+/// change rarely; 1 for objects, numbered in file order). A million-triangle
+/// mesh is one run of each instead of 10 MB of ids, which the flattening
+/// would write and the packing read once.
+#[derive(Clone, Debug, Default)]
+struct IdRuns<const STEP: u32> {
+    runs: Vec<(u32, u32)>,
+}
+
+impl<const STEP: u32> IdRuns<STEP> {
+    /// Gives triangle `tri`, the next one, its id.
+    fn push(&mut self, tri: usize, id: u32) {
+        let tri = tri as u32;
+        match self.runs.last() {
+            Some(&(first, base)) if base.wrapping_add(STEP.wrapping_mul(tri - first)) == id => {}
+            _ => self.runs.push((tri, id)),
+        }
+    }
+
+    fn get(&self, tri: usize) -> u32 {
+        let run = self
+            .runs
+            .partition_point(|&(first, _)| first as usize <= tri)
+            - 1;
+        let (first, base) = self.runs[run];
+        base.wrapping_add(STEP.wrapping_mul(tri as u32 - first))
     }
 }
 
@@ -149,8 +194,8 @@ impl PackedTriangles {
             kept_corners,
             count: order.len(),
             indices,
-            materials: per_slot(&|t| set.materials[t], 0),
-            objects: per_slot(&|t| set.objects[t], u32::MAX),
+            materials: per_slot(&|t| set.material(t), 0),
+            objects: per_slot(&|t| set.object(t), u32::MAX),
             normals: set.normals,
             uvs: set.uvs,
         }
@@ -327,6 +372,22 @@ mod tests {
     }
 
     #[test]
+    fn id_runs_give_back_every_pushed_id() {
+        let materials = [4, 4, 4, 0, 0, 9, 4, 4];
+        let objects = [10, 11, 12, 14, 15, 3, u32::MAX, u32::MAX];
+        let mut set = TriangleSet::default();
+        for (m, o) in materials.iter().zip(&objects) {
+            set.push([0, 0, 0], *m, *o);
+        }
+        for t in 0..materials.len() {
+            assert_eq!((set.material(t), set.object(t)), (materials[t], objects[t]));
+        }
+        // Runs: materials 4, 0, 9, 4; objects from 10, 14, 3, MAX, MAX.
+        assert_eq!(set.materials.runs.len(), 4);
+        assert_eq!(set.objects.runs.len(), 5);
+    }
+
+    #[test]
     fn barycentrics_weight_v2_and_v3() {
         let h = shoot(0.25, 0.5).unwrap();
         assert_eq!(h.t, 2.0);
@@ -368,15 +429,14 @@ mod tests {
             Vec3::new(1.0, -0.0, 0.0),
             Vec3::new(0.25, 0.5, 0.75),
         ];
-        let indices = vec![[0, 1, 2], [2, 3, 4], [3, 2, 4], [4, 0, 2], [0, 2, 4]];
-        let n = indices.len();
-        let set = TriangleSet {
+        let mut set = TriangleSet {
             positions,
-            indices,
-            materials: vec![0; n],
-            objects: vec![0; n],
             ..Default::default()
         };
+        for corners in [[0, 1, 2], [2, 3, 4], [3, 2, 4], [4, 0, 2], [0, 2, 4]] {
+            set.push(corners, 0, 0);
+        }
+        let n = set.len();
         let corners: Vec<[Vec3; 3]> = (0..n).map(|t| set.vertices(t)).collect();
         // Blocks of three and two, in a shuffled order.
         let order = [3, 0, 4, 1, 2];
@@ -418,13 +478,11 @@ mod tests {
             Vec3::new(3e38, 1.0, 0.0),
             Vec3::new(0.0, 0.0, 1.0),
         ];
-        let set = TriangleSet {
+        let mut set = TriangleSet {
             positions: corners.to_vec(),
-            indices: vec![[0, 1, 2]],
-            materials: vec![0],
-            objects: vec![0],
             ..Default::default()
         };
+        set.push([0, 1, 2], 0, 0);
         let packed = PackedTriangles::new(set, &[0], &[(0, 1)]);
         assert_eq!(packed.edges(0)[1].x, f32::INFINITY);
         assert_eq!(packed.kept_corner_count(), 1);
@@ -433,7 +491,7 @@ mod tests {
 
     #[test]
     fn surface_interpolates_normals_uvs_and_replaces_zero_normals() {
-        let set = TriangleSet {
+        let mut set = TriangleSet {
             positions: vec![V1, V2, V3],
             normals: vec![Vec3::X, Vec3::ZERO, Vec3::Z],
             uvs: vec![
@@ -441,10 +499,9 @@ mod tests {
                 Vec2::new(1.0, 0.0),
                 Vec2::new(0.0, 1.0),
             ],
-            indices: vec![[0, 1, 2]],
-            materials: vec![7],
-            objects: vec![3],
+            ..Default::default()
         };
+        set.push([0, 1, 2], 7, 3);
         let hit = PackedTriangles::new(set, &[0], &[(0, 1)]).surface(0, shoot(0.5, 0.25).unwrap());
         assert_eq!(hit.ng, Vec3::Z);
         assert_eq!(hit.uv, Vec2::new(0.5, 0.25));

@@ -10,7 +10,6 @@ use super::triangle::PackedTriangles;
 use super::{Aabb, Ray};
 use crate::accel::{Bvh, LeafCost, Visitor, MAX_PRIMITIVES};
 use crate::diagnostics::Diagnostic;
-use crate::kernels::pages::huge_page_vec;
 use crate::kernels::simd::{Kernel, TriLanes, LANES};
 use crate::kernels::{intersect_edges as intersect_triangle_edges, TriHit};
 use crate::scene::{Color, Scene};
@@ -341,27 +340,27 @@ impl World {
                 ),
             ));
         }
-        // On huge pages, as the build's items (`accel::build`).
-        let mut tri_bounds: Vec<Aabb> = huge_page_vec(flat.tris.len());
-        tri_bounds.par_extend(
-            (0..flat.tris.len())
-                .into_par_iter()
-                .map(|t| flat.tris.bounds(t)),
-        );
+        let tris = flat.tris.len();
+        let (mut tri_bvh, tri_order) =
+            Bvh::build_by(tris, |t| flat.tris.bounds(t), TRIANGLE_LEAVES);
+        let leaves = tri_bvh.renumber_leaves();
         let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.bounds()).collect();
-        let bounds = tri_bounds
-            .par_iter()
-            .chain(&shape_bounds)
-            .copied()
-            .reduce(|| Aabb::EMPTY, Aabb::union);
+        // The tree holds the union of every triangle's box unless it left
+        // some out (empty or not finite), which the world's bounds include.
+        let tri_union = if tri_order.len() == tris {
+            tri_bvh.bounds()
+        } else {
+            (0..tris)
+                .into_par_iter()
+                .map(|t| flat.tris.bounds(t))
+                .reduce(|| Aabb::EMPTY, Aabb::union)
+        };
+        let bounds = shape_bounds.iter().fold(tri_union, |b, s| b.union(*s));
         // The BVH gets the tighter boxes; the world's bounds (which decide
         // where `prepare` moves far rays) stay as they were.
         let transmission: Vec<Color> = scene.materials.iter().map(|m| m.transmission).collect();
         let refs = shape_references(&flat.shapes, &transmission);
         let shape_bounds: Vec<Aabb> = refs.iter().map(|r| r.1).collect();
-        let (mut tri_bvh, tri_order) = Bvh::build(&tri_bounds, TRIANGLE_LEAVES);
-        let leaves = tri_bvh.renumber_leaves();
-        drop(tri_bounds);
         let (shape_bvh, ref_order) = Bvh::build(&shape_bounds, shape_leaves(&flat.shapes));
         let shape_order: Vec<u32> = ref_order.iter().map(|&r| refs[r as usize].0).collect();
         let mut world = World {
