@@ -116,6 +116,7 @@ impl Bvh {
         };
         bvh.root = Some(bvh.collapse(&root));
         bvh.nodes.shrink_to_fit();
+        root.free();
         (bvh, order)
     }
 
@@ -157,37 +158,31 @@ impl Bvh {
     /// Renumbers the leaves `0, 1, …` in the order of their starts and
     /// returns their former `(start, count)` in that order, so the caller
     /// can give every leaf a block of its own (leaf `k`'s visits then get
-    /// `start = k`).
+    /// `start = k`). A walk in lane order meets the leaves in that order:
+    /// a node's children are its binary subtree's parts from left to
+    /// right, and a left part's range lies below its right part's.
     pub fn renumber_leaves(&mut self) -> Vec<(u32, u32)> {
-        // (start, count, node, lane) of every leaf; node u32::MAX = root.
         let mut leaves = Vec::new();
-        let root = u32::MAX as usize;
-        match self.root {
-            Some(r) if r & LEAF != 0 => {
-                let (s, c) = leaf_range(r);
-                leaves.push((s, c, root, 0));
-            }
-            _ => {}
+        if let Some(root) = self.root {
+            self.root = Some(self.renumber_below(root, &mut leaves));
         }
-        for (i, node) in self.nodes.iter().enumerate() {
-            for lane in 0..node.valid.count_ones() as usize {
-                let r = node.child[lane];
-                if r & LEAF != 0 {
-                    let (s, c) = leaf_range(r);
-                    leaves.push((s, c, i, lane));
-                }
-            }
+        leaves
+    }
+
+    /// `renumber_leaves` for the subtree `r`; returns its new reference.
+    fn renumber_below(&mut self, r: Ref, leaves: &mut Vec<(u32, u32)>) -> Ref {
+        if r & LEAF != 0 {
+            let (start, count) = leaf_range(r);
+            debug_assert!(leaves.last().is_none_or(|&(s, c)| s + c <= start));
+            leaves.push((start, count));
+            return leaf_ref(leaves.len() - 1, count as usize);
         }
-        leaves.sort_unstable_by_key(|l| l.0);
-        for (k, &(_, count, node, lane)) in leaves.iter().enumerate() {
-            let r = leaf_ref(k, count as usize);
-            if node == root {
-                self.root = Some(r);
-            } else {
-                self.nodes[node].child[lane] = r;
-            }
+        let node = r as usize;
+        for lane in 0..self.nodes[node].valid.count_ones() as usize {
+            let child = self.nodes[node].child[lane];
+            self.nodes[node].child[lane] = self.renumber_below(child, leaves);
         }
-        leaves.iter().map(|&(s, c, _, _)| (s, c)).collect()
+        r
     }
 
     /// The root reference, for `accel::packet`'s traversal.

@@ -137,32 +137,33 @@ impl PackedTriangles {
             let (start, count) = leaves[k];
             (lane < count as usize).then(|| order[start as usize + lane] as usize)
         };
+        // Each block and its mask of corners that do not round-trip, from
+        // one read of its triangles' corners.
         let mut blocks = huge_page_vec(leaves.len());
-        blocks.par_extend((0..leaves.len()).into_par_iter().map(|k| {
-            let mut b = Triangles8 {
-                rows: [[f32::NAN; LANES]; 9],
-            };
-            for lane in 0..LANES {
-                if let Some(tri) = slot(k, lane) {
-                    let [v1, v2, v3] = set.vertices(tri);
-                    for (row, v) in [v1, v2 - v1, v3 - v1].iter().enumerate() {
-                        for axis in 0..3 {
-                            b.rows[3 * row + axis][lane] = v[axis];
+        let mut rounded: Vec<u8> = Vec::with_capacity(leaves.len());
+        (0..leaves.len())
+            .into_par_iter()
+            .map(|k| {
+                let mut b = Triangles8 {
+                    rows: [[f32::NAN; LANES]; 9],
+                };
+                let mut mask = 0;
+                for lane in 0..LANES {
+                    if let Some(tri) = slot(k, lane) {
+                        let [v1, v2, v3] = set.vertices(tri);
+                        for (row, v) in [v1, v2 - v1, v3 - v1].iter().enumerate() {
+                            for axis in 0..3 {
+                                b.rows[3 * row + axis][lane] = v[axis];
+                            }
+                        }
+                        if !recovers(v1, v2) || !recovers(v1, v3) {
+                            mask |= 1 << lane;
                         }
                     }
                 }
-            }
-            b
-        }));
-        let rounded: Vec<u8> = (0..leaves.len())
-            .into_par_iter()
-            .map(|k| {
-                (0..LANES)
-                    .filter_map(|lane| slot(k, lane).map(|tri| (lane, set.vertices(tri))))
-                    .filter(|(_, [v1, v2, v3])| !recovers(*v1, *v2) || !recovers(*v1, *v3))
-                    .fold(0, |mask, (lane, _)| mask | 1 << lane)
+                (b, mask)
             })
-            .collect();
+            .unzip_into_vecs(&mut blocks, &mut rounded);
         let kept_corners = (rounded.iter().enumerate())
             .flat_map(|(k, &mask)| {
                 (0..LANES)
