@@ -304,7 +304,9 @@ pub fn build_binary(
         },
         cost,
     );
-    Some((root, items.iter().map(Item::index).collect()))
+    // In parallel: on one thread, reading a million items' indices out
+    // took 15 ms, all of the other thread idle.
+    Some((root, items.par_iter().map(Item::index).collect()))
 }
 
 /// Empty or non-finite boxes are left out of the tree.
