@@ -387,11 +387,13 @@ impl<'a> Flattener<'a> {
     }
 
     /// Places the triangles' vertices in world space (each used vertex once
-    /// per placement, numbered in the order the triangles first use them)
-    /// and appends the index triples. The numbering is one serial pass over
-    /// the triangles that touches only indices; the vertices are then
-    /// transformed in parallel (on a million-triangle mesh that pass was a
-    /// tenth of the world's build, all of it on one thread).
+    /// per placement) and appends the index triples. A placement that
+    /// could use every vertex of its mesh (a mesh file, a `.ray` vertex
+    /// pool of its own) takes the mesh's numbering whole, in parallel.
+    /// Otherwise the vertices are numbered in the order the triangles first
+    /// use them, by one serial pass over the indices, and transformed in
+    /// parallel afterwards. Either way a placement adds at most three
+    /// vertices per triangle.
     fn add_triangles(
         &mut self,
         mesh_id: u32,
@@ -406,9 +408,6 @@ impl<'a> Flattener<'a> {
             ));
         };
         let normal_matrix = NormalMatrix::new(matrix);
-        let linear_ok = normal_matrix.is_some();
-        self.remap.clear();
-        self.remap.resize(mesh.positions.len(), u32::MAX);
         self.reserve_for(mesh, tris.len());
         // Readers give every triangle its directive, or none (mesh files).
         let directives = origins.len() == tris.len();
@@ -416,6 +415,39 @@ impl<'a> Flattener<'a> {
             self.out.origins.faces_from(self.out.objects);
         }
         let first = self.out.tris.positions.len();
+        let Some(nm) = normal_matrix else {
+            for k in 0..tris.len() {
+                let object = self.next_object();
+                if directives {
+                    self.out.origins.directive(object, origins[k]);
+                }
+            }
+            return Ok(());
+        };
+        let vertices = mesh.positions.len();
+        let whole = vertices <= tris.len().saturating_mul(3)
+            && (tris.par_iter()).all(|t| t.v.iter().all(|&v| (v as usize) < vertices));
+        if whole {
+            let objects = self.out.objects;
+            let object = |k: usize| objects.saturating_add(u32::try_from(k).unwrap_or(u32::MAX));
+            if directives {
+                for (k, &origin) in origins.iter().enumerate() {
+                    self.out.origins.directive(object(k), origin);
+                }
+            }
+            self.out.objects = object(tris.len());
+            let at = first as u32;
+            self.out.tris.extend(
+                tris.par_iter().map(|t| t.v.map(|v| at + v)),
+                tris.iter()
+                    .enumerate()
+                    .map(|(k, t)| (t.material, object(k))),
+            );
+            place_vertices(&mut self.out.tris, mesh, vertices, |i| i, matrix, &nm);
+            return Ok(());
+        }
+        self.remap.clear();
+        self.remap.resize(vertices, u32::MAX);
         // The mesh vertex of each world vertex this placement adds.
         let mut placed: Vec<u32> = Vec::new();
         for (k, tri) in tris.iter().enumerate() {
@@ -423,8 +455,7 @@ impl<'a> Flattener<'a> {
             if directives {
                 self.out.origins.directive(object, origins[k]);
             }
-            let in_range = tri.v.iter().all(|&v| (v as usize) < mesh.positions.len());
-            if !in_range || !linear_ok {
+            if !tri.v.iter().all(|&v| (v as usize) < vertices) {
                 continue;
             }
             let idx = tri.v.map(|v| {
@@ -437,9 +468,15 @@ impl<'a> Flattener<'a> {
             });
             self.out.tris.push(idx, tri.material, object);
         }
-        if let Some(nm) = normal_matrix.filter(|_| !placed.is_empty()) {
-            place_vertices(&mut self.out.tris, mesh, &placed, matrix, &nm);
-        }
+        let count = placed.len();
+        place_vertices(
+            &mut self.out.tris,
+            mesh,
+            count,
+            |i| placed[i] as usize,
+            matrix,
+            &nm,
+        );
         Ok(())
     }
 
@@ -459,35 +496,43 @@ impl<'a> Flattener<'a> {
     }
 }
 
-/// Appends the world-space positions of `mesh`'s vertices `placed` (and
-/// their normals and uvs when the mesh has them; a mesh placed after ones
-/// without gives the earlier vertices zero normals and uvs first).
+/// Appends the world-space positions of `count` vertices of `mesh`,
+/// `vertex(0)`, `vertex(1)`, … (and their normals and uvs when the mesh has
+/// them; a mesh placed after ones without gives the earlier vertices zero
+/// normals and uvs first).
 fn place_vertices(
     set: &mut TriangleSet,
     mesh: &Mesh,
-    placed: &[u32],
+    count: usize,
+    vertex: impl Fn(usize) -> usize + Sync,
     matrix: DMat4,
     nm: &NormalMatrix,
 ) {
+    if count == 0 {
+        return;
+    }
     let first = set.positions.len();
-    let vertices = placed.par_iter().with_min_len(PARALLEL_VERTICES);
-    set.positions.par_extend(vertices.clone().map(|&v| {
+    let vertex = &vertex;
+    let vertices = (0..count)
+        .into_par_iter()
+        .with_min_len(PARALLEL_VERTICES)
+        .map(move |i| vertex(i));
+    set.positions.par_extend(vertices.clone().map(|v| {
         matrix
-            .transform_point3(mesh.positions[v as usize].as_dvec3())
+            .transform_point3(mesh.positions[v].as_dvec3())
             .as_vec3()
     }));
     if !mesh.normals.is_empty() {
         set.normals.resize(first, Vec3::ZERO);
         set.normals.par_extend(
-            vertices
-                .clone()
-                .map(|&v| nm.apply(mesh.normals.get(v as usize).copied().unwrap_or(Vec3::ZERO))),
+            (vertices.clone())
+                .map(|v| nm.apply(mesh.normals.get(v).copied().unwrap_or(Vec3::ZERO))),
         );
     }
     if !mesh.uvs.is_empty() {
         set.uvs.resize(first, Vec2::ZERO);
         set.uvs
-            .par_extend(vertices.map(|&v| mesh.uvs.get(v as usize).copied().unwrap_or(Vec2::ZERO)));
+            .par_extend(vertices.map(|v| mesh.uvs.get(v).copied().unwrap_or(Vec2::ZERO)));
     }
 }
 
@@ -567,4 +612,56 @@ fn cycle_error(path: &Path) -> Diagnostic {
         "ray-file instance includes itself (directly or through other instances)",
     )
     .with_note("an instance cycle would expand forever; remove the instance that closes the loop")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Format;
+
+    fn tri(v: [u32; 3], material: u32) -> Tri {
+        Tri { v, material }
+    }
+
+    /// A pool of six vertices (the third with a normal) placed twice:
+    /// whole by two triangles, moved up by 10 in x, then by one triangle
+    /// and one whose vertex 9 is out of range, which numbers the vertices
+    /// it uses in the order it uses them.
+    #[test]
+    fn placements_take_the_mesh_whole_or_number_vertices_by_first_use() {
+        let mut scene = Scene::new(Format::RayC);
+        let positions: Vec<Vec3> = (0..6).map(|i| Vec3::new(i as f32, 0.0, 0.0)).collect();
+        let mut normals = vec![Vec3::ZERO; 6];
+        normals[2] = Vec3::Z;
+        let mesh = scene.add_mesh(Mesh {
+            positions,
+            normals,
+            ..Mesh::default()
+        });
+        let whole = Node::Group {
+            transform: Transform::Static(DMat4::from_translation(glam::DVec3::X * 10.0)),
+            children: vec![Node::Triangles {
+                origins: Vec::new(),
+                mesh,
+                tris: vec![tri([0, 1, 2], 1), tri([5, 4, 3], 2)],
+            }],
+        };
+        let used = Node::Triangles {
+            origins: Vec::new(),
+            mesh,
+            tris: vec![tri([4, 2, 5], 1), tri([3, 4, 9], 2)],
+        };
+        scene.root = Node::group(vec![whole, used]);
+        let flat = flatten(&scene, 0.0).expect("flattens");
+        let set = &flat.tris;
+        let x: Vec<f32> = set.positions.iter().map(|p| p.x).collect();
+        assert_eq!(x, [10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 4.0, 2.0, 5.0]);
+        // The triangle with vertex 9 is left out but keeps its object number.
+        assert_eq!(set.indices, [[0, 1, 2], [5, 4, 3], [6, 7, 8]]);
+        assert_eq!(set.normals.len(), 9);
+        assert_eq!((set.normals[2], set.normals[7]), (Vec3::Z, Vec3::Z));
+        let ids: Vec<(u32, u32)> = (0..3).map(|t| (set.material(t), set.object(t))).collect();
+        assert_eq!(ids, [(1, 0), (2, 1), (1, 2)]);
+        assert_eq!(flat.objects, 4);
+    }
 }

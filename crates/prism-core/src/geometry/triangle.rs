@@ -42,6 +42,21 @@ impl TriangleSet {
         self.indices.push(corners);
     }
 
+    /// Appends triangles: their corners (in parallel) and their (material,
+    /// object) ids, one pair per triangle.
+    pub fn extend(
+        &mut self,
+        corners: impl IndexedParallelIterator<Item = [u32; 3]>,
+        ids: impl Iterator<Item = (u32, u32)>,
+    ) {
+        let first = self.indices.len();
+        for (k, (material, object)) in ids.enumerate() {
+            self.materials.push(first + k, material);
+            self.objects.push(first + k, object);
+        }
+        self.indices.par_extend(corners);
+    }
+
     pub fn material(&self, tri: usize) -> u32 {
         self.materials.get(tri)
     }
