@@ -414,28 +414,23 @@ impl<'a> Flattener<'a> {
         if !directives && !tris.is_empty() {
             self.out.origins.faces_from(self.out.objects);
         }
-        let first = self.out.tris.positions.len();
-        let Some(nm) = normal_matrix else {
-            for k in 0..tris.len() {
-                let object = self.next_object();
-                if directives {
-                    self.out.origins.directive(object, origins[k]);
-                }
+        // Triangle `k` is object `objects + k`, whether placed or left out.
+        let objects = self.out.objects;
+        let object = |k: usize| objects.saturating_add(u32::try_from(k).unwrap_or(u32::MAX));
+        if directives {
+            for (k, &origin) in origins.iter().enumerate() {
+                self.out.origins.directive(object(k), origin);
             }
+        }
+        self.out.objects = object(tris.len());
+        let Some(nm) = normal_matrix else {
             return Ok(());
         };
+        let first = self.out.tris.positions.len();
         let vertices = mesh.positions.len();
         let whole = vertices <= tris.len().saturating_mul(3)
             && (tris.par_iter()).all(|t| t.v.iter().all(|&v| (v as usize) < vertices));
         if whole {
-            let objects = self.out.objects;
-            let object = |k: usize| objects.saturating_add(u32::try_from(k).unwrap_or(u32::MAX));
-            if directives {
-                for (k, &origin) in origins.iter().enumerate() {
-                    self.out.origins.directive(object(k), origin);
-                }
-            }
-            self.out.objects = object(tris.len());
             let at = first as u32;
             self.out.tris.extend(
                 tris.par_iter().map(|t| t.v.map(|v| at + v)),
@@ -451,10 +446,6 @@ impl<'a> Flattener<'a> {
         // The mesh vertex of each world vertex this placement adds.
         let mut placed: Vec<u32> = Vec::new();
         for (k, tri) in tris.iter().enumerate() {
-            let object = self.next_object();
-            if directives {
-                self.out.origins.directive(object, origins[k]);
-            }
             if !tri.v.iter().all(|&v| (v as usize) < vertices) {
                 continue;
             }
@@ -466,7 +457,7 @@ impl<'a> Flattener<'a> {
                 }
                 *index
             });
-            self.out.tris.push(idx, tri.material, object);
+            self.out.tris.push(idx, tri.material, object(k));
         }
         let count = placed.len();
         place_vertices(
@@ -516,7 +507,7 @@ fn place_vertices(
     let vertices = (0..count)
         .into_par_iter()
         .with_min_len(PARALLEL_VERTICES)
-        .map(move |i| vertex(i));
+        .map(vertex);
     set.positions.par_extend(vertices.clone().map(|v| {
         matrix
             .transform_point3(mesh.positions[v].as_dvec3())
