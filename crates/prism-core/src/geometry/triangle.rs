@@ -57,10 +57,12 @@ impl TriangleSet {
         self.indices.par_extend(corners);
     }
 
+    #[cfg(test)]
     pub fn material(&self, tri: usize) -> u32 {
         self.materials.get(tri)
     }
 
+    #[cfg(test)]
     pub fn object(&self, tri: usize) -> u32 {
         self.objects.get(tri)
     }
@@ -107,6 +109,41 @@ impl<const STEP: u32> IdRuns<STEP> {
             - 1;
         let (first, base) = self.runs[run];
         base.wrapping_add(STEP.wrapping_mul(tri as u32 - first))
+    }
+
+    /// The ids of triangles `0..len` for lookups in any order: the runs
+    /// themselves when they are few (a binary search over a few cache
+    /// lines), else spelled out one per triangle (a scene that interleaves
+    /// triangles with other shapes starts an object run at every triangle,
+    /// and a search per lookup would cost a million-triangle world a
+    /// twenty-step search per slot).
+    fn lookup(&self, len: usize) -> IdLookup<'_, STEP> {
+        if self.runs.len() <= FEW_RUNS {
+            return IdLookup::Runs(self);
+        }
+        let mut ids = Vec::with_capacity(len);
+        for (i, &(first, base)) in self.runs.iter().enumerate() {
+            let end = self.runs.get(i + 1).map_or(len as u32, |r| r.0);
+            ids.extend((0..end - first).map(|k| base.wrapping_add(STEP.wrapping_mul(k))));
+        }
+        IdLookup::Spelled(ids)
+    }
+}
+
+/// Beyond this many runs, `IdRuns::lookup` spells the ids out.
+const FEW_RUNS: usize = 64;
+
+enum IdLookup<'a, const STEP: u32> {
+    Runs(&'a IdRuns<STEP>),
+    Spelled(Vec<u32>),
+}
+
+impl<const STEP: u32> IdLookup<'_, STEP> {
+    fn get(&self, tri: usize) -> u32 {
+        match self {
+            IdLookup::Runs(runs) => runs.get(tri),
+            IdLookup::Spelled(ids) => ids[tri],
+        }
     }
 }
 
@@ -196,6 +233,10 @@ impl PackedTriangles {
                 .map(|i| slot(i / LANES, i % LANES).map_or(unused, pick))
                 .collect()
         };
+        let (materials, objects) = (
+            set.materials.lookup(set.len()),
+            set.objects.lookup(set.len()),
+        );
         let attributes = !set.normals.is_empty() || !set.uvs.is_empty();
         let indices = if attributes {
             (0..leaves.len() * LANES)
@@ -210,8 +251,8 @@ impl PackedTriangles {
             kept_corners,
             count: order.len(),
             indices,
-            materials: per_slot(&|t| set.material(t), 0),
-            objects: per_slot(&|t| set.object(t), u32::MAX),
+            materials: per_slot(&|t| materials.get(t), 0),
+            objects: per_slot(&|t| objects.get(t), u32::MAX),
             normals: set.normals,
             uvs: set.uvs,
         }
@@ -401,6 +442,24 @@ mod tests {
         // Runs: materials 4, 0, 9, 4; objects from 10, 14, 3, MAX, MAX.
         assert_eq!(set.materials.runs.len(), 4);
         assert_eq!(set.objects.runs.len(), 5);
+    }
+
+    /// Objects interleaved with other shapes: a run per triangle, spelled
+    /// out for lookups; a few runs are looked up as they are.
+    #[test]
+    fn many_runs_are_spelled_out_for_lookups() {
+        let mut set = TriangleSet::default();
+        let n = 3 * FEW_RUNS;
+        for t in 0..n as u32 {
+            set.push([0, 0, 0], t / 50, 2 * t + 1);
+        }
+        let (materials, objects) = (set.materials.lookup(n), set.objects.lookup(n));
+        assert!(matches!(materials, IdLookup::Runs(_)));
+        assert!(matches!(objects, IdLookup::Spelled(_)));
+        for t in 0..n {
+            assert_eq!(materials.get(t), (t / 50) as u32);
+            assert_eq!(objects.get(t), 2 * t as u32 + 1);
+        }
     }
 
     #[test]
