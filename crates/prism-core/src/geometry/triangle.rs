@@ -97,7 +97,7 @@ impl<const STEP: u32> IdRuns<STEP> {
     fn push(&mut self, tri: usize, id: u32) {
         let tri = tri as u32;
         match self.runs.last() {
-            Some(&(first, base)) if base.wrapping_add(STEP.wrapping_mul(tri - first)) == id => {}
+            Some(&(first, base)) if Self::id(base, tri - first) == id => {}
             _ => self.runs.push((tri, id)),
         }
     }
@@ -108,7 +108,12 @@ impl<const STEP: u32> IdRuns<STEP> {
             .partition_point(|&(first, _)| first as usize <= tri)
             - 1;
         let (first, base) = self.runs[run];
-        base.wrapping_add(STEP.wrapping_mul(tri as u32 - first))
+        Self::id(base, tri as u32 - first)
+    }
+
+    /// The id `k` triangles into a run that starts at `base`.
+    fn id(base: u32, k: u32) -> u32 {
+        base.wrapping_add(STEP.wrapping_mul(k))
     }
 
     /// The ids of triangles `0..len` for lookups in any order: the runs
@@ -124,7 +129,7 @@ impl<const STEP: u32> IdRuns<STEP> {
         let mut ids = Vec::with_capacity(len);
         for (i, &(first, base)) in self.runs.iter().enumerate() {
             let end = self.runs.get(i + 1).map_or(len as u32, |r| r.0);
-            ids.extend((0..end - first).map(|k| base.wrapping_add(STEP.wrapping_mul(k))));
+            ids.extend((0..end - first).map(|k| Self::id(base, k)));
         }
         IdLookup::Spelled(ids)
     }

@@ -344,7 +344,6 @@ impl World {
         let (mut tri_bvh, tri_order) =
             Bvh::build_by(tris, |t| flat.tris.bounds(t), TRIANGLE_LEAVES);
         let leaves = tri_bvh.renumber_leaves();
-        let shape_bounds: Vec<Aabb> = flat.shapes.iter().map(|s| s.body.bounds()).collect();
         // The tree holds the union of every triangle's box unless it left
         // some out (empty or not finite), which the world's bounds include.
         let tri_union = if tri_order.len() == tris {
@@ -355,7 +354,7 @@ impl World {
                 .map(|t| flat.tris.bounds(t))
                 .reduce(|| Aabb::EMPTY, Aabb::union)
         };
-        let bounds = shape_bounds.iter().fold(tri_union, |b, s| b.union(*s));
+        let bounds = (flat.shapes.iter()).fold(tri_union, |b, s| b.union(s.body.bounds()));
         // The BVH gets the tighter boxes; the world's bounds (which decide
         // where `prepare` moves far rays) stay as they were.
         let transmission: Vec<Color> = scene.materials.iter().map(|m| m.transmission).collect();
