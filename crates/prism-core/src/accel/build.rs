@@ -6,7 +6,7 @@ mod lanes;
 
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
-use glam::{Vec3, Vec4, Vec4Swizzles};
+use glam::{BVec4A, Vec3, Vec4, Vec4Swizzles};
 use lanes::{truncate_lanes, Counts};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -560,9 +560,11 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         right_n[i] = n;
     }
     let mut costs = [Vec4::ZERO; BINS];
-    // Bit `axis` of `valid[i]`: both sides of the split before bin `i`
-    // hold items.
-    let mut valid = [0u32; BINS];
+    // Lane `axis` of `valid[i]`: both sides of the split before bin `i`
+    // hold items, and the axis is binned at all.
+    let mut valid = [BVec4A::FALSE; BINS];
+    let binned = binning.scale.cmpne(Vec4::ZERO);
+    let mut lanes = LaneBest::NONE;
     let mut left = [Box4::EMPTY; 3];
     let mut left_n = Counts::default();
     for i in 1..nb {
@@ -571,28 +573,13 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         }
         left_n = left_n.add(bins.counts[i - 1]);
         let left_area = Box4::areas(&left);
-        valid[i] = left_n.nonzero() & right_n[i].nonzero() & 0b111;
+        valid[i] = binned & left_n.positive() & right_n[i].positive();
         costs[i] = left_area * leaf.of_lanes(left_n) + right_area[i] * leaf.of_lanes(right_n[i]);
+        lanes.offer(costs[i], valid[i], i);
     }
-    let mut best: Option<(f32, usize, usize)> = None;
-    // Indexed: the zipped-iterator form of the inner loop compiled to 7 %
-    // more build instructions (callgrind, ico80k).
-    #[allow(clippy::needless_range_loop)]
-    for axis in 0..3 {
-        if binning.scale[axis] == 0.0 {
-            continue;
-        }
-        for i in 1..nb {
-            if valid[i] >> axis & 1 == 0 {
-                continue;
-            }
-            let cost = costs[i][axis];
-            match best {
-                Some((c, _, _)) if c <= cost => {}
-                _ => best = Some((cost, axis, i)),
-            }
-        }
-    }
+    let best = lanes
+        .best()
+        .unwrap_or_else(|| cheapest_in_order(&costs[..nb], &valid[..nb]));
     let (cost, axis, bin) = best?;
     let parent = bounds.area();
     let split_cost = TRAVERSAL_COST + if parent > 0.0 { cost / parent } else { 0.0 };
@@ -601,6 +588,74 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
     } else {
         Some(Decision::Split(axis, bin))
     }
+}
+
+/// The cheapest split of each axis so far, lane by lane: its cost and its
+/// bin (a float lane, exact for bins below 2^24), the first of equal costs
+/// kept, as the sweep in bin order keeps it.
+struct LaneBest {
+    cost: Vec4,
+    bin: Vec4,
+    found: BVec4A,
+    nan: BVec4A,
+}
+
+impl LaneBest {
+    const NONE: LaneBest = LaneBest {
+        cost: Vec4::INFINITY,
+        bin: Vec4::ZERO,
+        found: BVec4A::FALSE,
+        nan: BVec4A::FALSE,
+    };
+
+    /// Bin `i`'s costs, lanes outside `valid` ignored.
+    #[inline(always)]
+    fn offer(&mut self, cost: Vec4, valid: BVec4A, i: usize) {
+        let take = valid & (cost.cmplt(self.cost) | !self.found);
+        self.cost = Vec4::select(take, cost, self.cost);
+        self.bin = Vec4::select(take, Vec4::splat(i as f32), self.bin);
+        self.found |= take;
+        self.nan |= valid & cost.is_nan_mask();
+    }
+
+    /// `(cost, axis, bin)` of the cheapest split, ties to the lower axis,
+    /// then the lower bin: what `cheapest_in_order` gives, which is only
+    /// a minimum (and so only splits into lanes) when no cost is NaN:
+    /// `Some(None)` then means no valid split at all, `None` that a cost
+    /// was NaN and the sequential choice must decide.
+    fn best(&self) -> Option<Option<(f32, usize, usize)>> {
+        if self.nan.any() {
+            return None;
+        }
+        let found = self.found.bitmask();
+        let mut best: Option<(f32, usize, usize)> = None;
+        for axis in (0..3).filter(|a| found >> a & 1 == 1) {
+            let cost = self.cost[axis];
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, self.bin[axis] as usize));
+            }
+        }
+        Some(best)
+    }
+}
+
+/// The first cheapest valid split, axis by axis and bin by bin, a later
+/// one taken only when the best so far is not at most its cost (NaN costs
+/// are compared as they fall).
+fn cheapest_in_order(costs: &[Vec4], valid: &[BVec4A]) -> Option<(f32, usize, usize)> {
+    let mut best: Option<(f32, usize, usize)> = None;
+    for axis in 0..3 {
+        for (i, (cost, valid)) in costs.iter().zip(valid).enumerate().skip(1) {
+            if !valid.test(axis) {
+                continue;
+            }
+            match best {
+                Some((c, _, _)) if c <= cost[axis] => {}
+                _ => best = Some((cost[axis], axis, i)),
+            }
+        }
+    }
+    best
 }
 
 /// The split point and each side's (bounds, centroid bounds).
@@ -643,6 +698,43 @@ fn median_split(items: &mut [Item], axis: usize) -> Sides {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The lane choice of a split against the sequential one it stands
+    /// for, on costs drawn from a few values (so ties are common) with
+    /// infinities, NaNs and invalid lanes among them.
+    #[test]
+    fn the_lane_choice_of_a_split_is_the_sequential_choice() {
+        let values = [0.0, 1.0, 2.5, 2.5, 7.0, f32::INFINITY, f32::NAN];
+        let mut rng = crate::kernels::test_rng::Rng(17);
+        let (mut nan_fallbacks, mut splits) = (0, 0);
+        for _ in 0..20_000 {
+            let nb = 2 + (rng.f(0.0, 15.0) as usize).min(BINS - 2);
+            let nan_allowed = rng.f(0.0, 1.0) < 0.2;
+            let mut costs = [Vec4::ZERO; BINS];
+            let mut valid = [BVec4A::FALSE; BINS];
+            let mut lanes = LaneBest::NONE;
+            for i in 1..nb {
+                let pick = |rng: &mut crate::kernels::test_rng::Rng| {
+                    let k = rng.f(0.0, values.len() as f32 - 1.0 + nan_allowed as u8 as f32);
+                    values[(k as usize).min(values.len() - 1)]
+                };
+                costs[i] = Vec4::new(pick(&mut rng), pick(&mut rng), pick(&mut rng), 0.0);
+                let on = [0, 1, 2].map(|_| rng.f(0.0, 1.0) < 0.8);
+                valid[i] = BVec4A::new(on[0], on[1], on[2], false);
+                lanes.offer(costs[i], valid[i], i);
+            }
+            let sequential = cheapest_in_order(&costs[..nb], &valid[..nb]);
+            match lanes.best() {
+                Some(best) => {
+                    let bits = |b: Option<(f32, usize, usize)>| b.map(|(c, a, i)| (c.to_bits(), a, i));
+                    assert_eq!(bits(best), bits(sequential), "{costs:?} {valid:?}");
+                    splits += best.is_some() as usize;
+                }
+                None => nan_fallbacks += 1,
+            }
+        }
+        assert!(nan_fallbacks > 100 && splits > 10_000, "{nan_fallbacks} {splits}");
+    }
 
     #[test]
     fn leaf_cost_counts_started_blocks() {

@@ -3,7 +3,7 @@
 //! added, tested and converted lane by lane. SSE2 on x86_64 (part of the
 //! architecture, no detection), the same operations lane by lane elsewhere.
 
-use glam::Vec4;
+use glam::{BVec4A, Vec4};
 
 /// Each lane of `v` truncated towards zero (lanes in `i32` range).
 #[inline(always)]
@@ -32,6 +32,15 @@ pub(crate) fn truncate_lanes(v: Vec4) -> [i32; 4] {
 #[repr(C, align(16))]
 pub(crate) struct Counts(pub(crate) [i32; 4]);
 
+impl Counts {
+    /// Lanes above zero as a mask (the lanes converted to `f32`, exact
+    /// below 2^24 and of the right sign beyond).
+    #[inline(always)]
+    pub(crate) fn positive(self) -> BVec4A {
+        self.plus_shifted(0, 0).cmpgt(Vec4::ZERO)
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod sse2 {
     use super::Counts;
@@ -53,13 +62,6 @@ mod sse2 {
             c(unsafe { _mm_add_epi32(m(self), m(o)) })
         }
 
-        /// Bit `k` set when lane `k` is not zero.
-        #[inline(always)]
-        pub(crate) fn nonzero(self) -> u32 {
-            let zero = unsafe { _mm_cmpeq_epi32(m(self), _mm_setzero_si128()) };
-            !(unsafe { _mm_movemask_ps(_mm_castsi128_ps(zero)) }) as u32 & 0b1111
-        }
-
         /// `(lane + add) >> shift` of each lane, as `f32`.
         #[inline(always)]
         pub(crate) fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
@@ -78,12 +80,6 @@ impl Counts {
         Counts([0, 1, 2, 3].map(|k| self.0[k] + o.0[k]))
     }
 
-    pub(crate) fn nonzero(self) -> u32 {
-        (0..4)
-            .filter(|&k| self.0[k] != 0)
-            .fold(0, |m, k| m | 1 << k)
-    }
-
     pub(crate) fn plus_shifted(self, add: i32, shift: u32) -> Vec4 {
         Vec4::from_array(self.0.map(|k| ((k + add) >> shift) as f32))
     }
@@ -98,8 +94,8 @@ mod tests {
         let a = Counts([0, 1, 1 << 27, 5]);
         let b = Counts([0, 2, (1 << 27) + 3, 0]);
         assert_eq!(a.add(b), Counts([0, 3, (1 << 28) + 3, 5]));
-        assert_eq!(a.nonzero(), 0b1110);
-        assert_eq!(Counts::default().nonzero(), 0);
+        assert_eq!(a.positive().bitmask(), 0b1110);
+        assert_eq!(Counts::default().positive().bitmask(), 0);
         assert_eq!(
             a.plus_shifted(7, 3).to_array(),
             [0.0, 1.0, (1 << 24) as f32, 1.0]
