@@ -726,14 +726,18 @@ mod tests {
             let sequential = cheapest_in_order(&costs[..nb], &valid[..nb]);
             match lanes.best() {
                 Some(best) => {
-                    let bits = |b: Option<(f32, usize, usize)>| b.map(|(c, a, i)| (c.to_bits(), a, i));
+                    let bits =
+                        |b: Option<(f32, usize, usize)>| b.map(|(c, a, i)| (c.to_bits(), a, i));
                     assert_eq!(bits(best), bits(sequential), "{costs:?} {valid:?}");
                     splits += best.is_some() as usize;
                 }
                 None => nan_fallbacks += 1,
             }
         }
-        assert!(nan_fallbacks > 100 && splits > 10_000, "{nan_fallbacks} {splits}");
+        assert!(
+            nan_fallbacks > 100 && splits > 10_000,
+            "{nan_fallbacks} {splits}"
+        );
     }
 
     #[test]
