@@ -618,11 +618,11 @@ impl LaneBest {
         self.nan |= valid & cost.is_nan_mask();
     }
 
-    /// `(cost, axis, bin)` of the cheapest split, ties to the lower axis,
-    /// then the lower bin: what `cheapest_in_order` gives, which is only
-    /// a minimum (and so only splits into lanes) when no cost is NaN:
-    /// `Some(None)` then means no valid split at all, `None` that a cost
-    /// was NaN and the sequential choice must decide.
+    /// `(cost, axis, bin)` of the cheapest split, ties going to the lower
+    /// axis and then the lower bin: `cheapest_in_order`'s answer whenever
+    /// no valid cost is NaN (only then is that answer a minimum, which the
+    /// lanes can find apart). `Some(None)`: no valid split; `None`: a NaN
+    /// cost, for `cheapest_in_order` to decide.
     fn best(&self) -> Option<Option<(f32, usize, usize)>> {
         if self.nan.any() {
             return None;
