@@ -8,6 +8,7 @@ pub use super::build::LeafCost;
 #[cfg(test)]
 use super::build::MAX_LEAF;
 use super::build::{build_binary, Built, MAX_DEPTH};
+#[cfg(target_arch = "x86_64")]
 use crate::kernels::cpu::has_avx2;
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::simd::{Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
@@ -276,6 +277,7 @@ impl Bvh {
     /// put on top of its stack: the next pop often takes it, and by then
     /// its boxes are on their way (a hint only, no effect on results).
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
     fn prefetch_node(&self, r: Ref) {
         #[cfg(target_arch = "x86_64")]
         if r & LEAF == 0 {

@@ -137,6 +137,7 @@ impl Packet {
         })
     }
 
+    #[cfg(any(test, target_arch = "x86_64"))]
     pub fn active(&self) -> u32 {
         self.active
     }
@@ -149,6 +150,7 @@ impl Packet {
 
     /// The rays' inverse directions (`1 / d`, per axis and lane) and, per
     /// axis, the index into `Boxes8::b` of the plane they all meet first.
+    #[cfg(target_arch = "x86_64")]
     pub(super) fn slabs(&self) -> (&[[f32; PACKET]; 3], [usize; 3]) {
         (self.inv_dir(), self.near)
     }
@@ -532,6 +534,7 @@ mod tests {
     use super::*;
     #[cfg(target_arch = "x86_64")]
     use crate::accel::ray_lanes512::Avx512;
+    #[cfg(target_arch = "x86_64")]
     use crate::kernels::cpu::has_avx2;
     #[cfg(target_arch = "x86_64")]
     use crate::kernels::cpu::has_avx512;
@@ -697,6 +700,7 @@ mod tests {
             let slice = &rays[..n];
             let m = n.min(PACKET);
             let want = Packet::new(u32::MAX >> (32 - m), |i| (rays[i].origin, rays[i].dir));
+            #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
             let mut got = vec![<Portable as PacketKernel>::packet_of(slice)];
             #[cfg(target_arch = "x86_64")]
             if has_avx2() {

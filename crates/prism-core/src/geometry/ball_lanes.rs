@@ -67,6 +67,7 @@ impl BallLanes {
     /// `may_cross`, in the lanes when the CPU has them and there are at
     /// least `lanes_from` balls, else one ball at a time.
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
     fn may_cross_lanes_from(
         &self,
         lanes_from: usize,
@@ -166,6 +167,8 @@ pub struct BallLine {
     o: DVec3,
     d: DVec3,
     inv_dd: f64,
+    /// Read only where the AVX2 kernel exists.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx2: bool,
 }
 

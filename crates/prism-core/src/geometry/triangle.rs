@@ -316,6 +316,7 @@ impl PackedTriangles {
     /// Starts loading the material and object ids of block `k` (a hint,
     /// no effect on results).
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
     pub fn prefetch_ids(&self, k: usize) {
         #[cfg(target_arch = "x86_64")]
         {

@@ -16,6 +16,7 @@ pub fn huge_page_vec<T>(capacity: usize) -> Vec<T> {
 }
 
 /// Below this the TLB copes and a huge page would only waste memory.
+#[cfg(target_os = "linux")]
 const MIN_BYTES: usize = 4 << 20;
 
 #[cfg(target_os = "linux")]

@@ -2392,6 +2392,7 @@ mod tests {
         assert_eq!(under, "#sphere");
     }
 
+    #[cfg(not(target_os = "wasi"))]
     const VOCABULARY: &[&str] = &[
         "#background",
         "#ambient",
