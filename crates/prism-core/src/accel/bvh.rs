@@ -11,7 +11,9 @@ use super::build::{build_binary, Built, MAX_DEPTH};
 #[cfg(target_arch = "x86_64")]
 use crate::kernels::cpu::has_avx2;
 use crate::kernels::pages::huge_page_vec;
-use crate::kernels::simd::{Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES};
+#[cfg(test)]
+use crate::kernels::simd::Portable;
+use crate::kernels::simd::{Boxes8, Kernel, RayBoxes, FAR_SCALE, LANES};
 
 /// The kernel of a query when AVX2 is not there: SIMD128 in the browser
 /// build (compiled in, every engine has it), else the portable one. The
@@ -19,7 +21,7 @@ use crate::kernels::simd::{Boxes8, Kernel, Portable, RayBoxes, FAR_SCALE, LANES}
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 type Fallback = crate::kernels::simd::Simd128;
 #[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
-type Fallback = Portable;
+type Fallback = crate::kernels::simd::Portable;
 use crate::kernels::{Aabb, Ray};
 use std::mem::MaybeUninit;
 
