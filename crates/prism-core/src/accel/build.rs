@@ -577,9 +577,11 @@ fn sah_split(items: &[Item], bounds: &Box4, binning: &Binning, leaf: LeafCost) -
         costs[i] = left_area * leaf.of_lanes(left_n) + right_area[i] * leaf.of_lanes(right_n[i]);
         lanes.offer(costs[i], valid[i], i);
     }
-    let best = lanes
-        .best()
-        .unwrap_or_else(|| cheapest_in_order(&costs[..nb], &valid[..nb]));
+    let best = if lanes.saw_nan() {
+        cheapest_in_order(&costs[..nb], &valid[..nb])
+    } else {
+        lanes.best()
+    };
     let (cost, axis, bin) = best?;
     let parent = bounds.area();
     let split_cost = TRAVERSAL_COST + if parent > 0.0 { cost / parent } else { 0.0 };
@@ -618,15 +620,17 @@ impl LaneBest {
         self.nan |= valid & cost.is_nan_mask();
     }
 
+    /// Whether a valid cost was NaN: then `cheapest_in_order` must decide
+    /// (its answer is a minimum, which the lanes can find apart, only
+    /// when no cost is NaN).
+    fn saw_nan(&self) -> bool {
+        self.nan.any()
+    }
+
     /// `(cost, axis, bin)` of the cheapest split, ties going to the lower
-    /// axis and then the lower bin: `cheapest_in_order`'s answer whenever
-    /// no valid cost is NaN (only then is that answer a minimum, which the
-    /// lanes can find apart). `Some(None)`: no valid split; `None`: a NaN
-    /// cost, for `cheapest_in_order` to decide.
-    fn best(&self) -> Option<Option<(f32, usize, usize)>> {
-        if self.nan.any() {
-            return None;
-        }
+    /// axis and then the lower bin (`None`: no valid split):
+    /// `cheapest_in_order`'s answer unless `saw_nan`.
+    fn best(&self) -> Option<(f32, usize, usize)> {
         let found = self.found.bitmask();
         let mut best: Option<(f32, usize, usize)> = None;
         for axis in (0..3).filter(|a| found >> a & 1 == 1) {
@@ -635,7 +639,7 @@ impl LaneBest {
                 best = Some((cost, axis, self.bin[axis] as usize));
             }
         }
-        Some(best)
+        best
     }
 }
 
@@ -724,14 +728,13 @@ mod tests {
                 lanes.offer(costs[i], valid[i], i);
             }
             let sequential = cheapest_in_order(&costs[..nb], &valid[..nb]);
-            match lanes.best() {
-                Some(best) => {
-                    let bits =
-                        |b: Option<(f32, usize, usize)>| b.map(|(c, a, i)| (c.to_bits(), a, i));
-                    assert_eq!(bits(best), bits(sequential), "{costs:?} {valid:?}");
-                    splits += best.is_some() as usize;
-                }
-                None => nan_fallbacks += 1,
+            if lanes.saw_nan() {
+                nan_fallbacks += 1;
+            } else {
+                let best = lanes.best();
+                let bits = |b: Option<(f32, usize, usize)>| b.map(|(c, a, i)| (c.to_bits(), a, i));
+                assert_eq!(bits(best), bits(sequential), "{costs:?} {valid:?}");
+                splits += best.is_some() as usize;
             }
         }
         assert!(
