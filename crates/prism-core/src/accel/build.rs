@@ -17,8 +17,6 @@ const BINS: usize = 16;
 pub const MAX_LEAF: usize = 8;
 /// Below this many primitives a subtree is built on the current thread.
 const PARALLEL_THRESHOLD: usize = 4096;
-/// `Built::free` splits the work between threads down to this depth.
-const PARALLEL_FREE_DEPTH: usize = 6;
 /// Beyond this depth splits are object medians, which bounds the depth.
 const SAH_DEPTH: usize = 48;
 /// No binary node is deeper than this: SAH_DEPTH SAH levels, then median
@@ -117,43 +115,33 @@ impl Built {
 
     /// The subtree's parts to place in at most `k` slots of a wide node
     /// (cheapest choice, by the costs computed during the build): either
-    /// itself, or its two children's parts in `j` and `k - j` slots.
-    pub fn spread<'a>(&'a self, k: usize, out: &mut Vec<&'a Built>) {
+    /// itself, or its two children's parts in `j` and `k - j` slots. The
+    /// interior nodes passed over are freed on the way, so that collapsing
+    /// the tree frees it too.
+    fn spread(self, k: usize, out: &mut Vec<Built>) {
         match self {
             Built::Interior {
                 children, slots, ..
             } if k >= 2 && slots[k - 1] < slots[0] => {
-                let (j, _) = best_split(&children.0, &children.1, k);
-                children.0.spread(j, out);
-                children.1.spread(k - j, out);
+                let (a, b) = *children;
+                let (j, _) = best_split(&a, &b, k);
+                a.spread(j, out);
+                b.spread(k - j, out);
             }
-            _ => out.push(self),
+            node => out.push(node),
         }
-    }
-
-    /// Frees the tree with the pool's threads near the root (a million
-    /// triangles' tree is 170,000 boxes, about 15 ms to free on one
-    /// thread).
-    pub fn free(self) {
-        fn free(node: Built, depth: usize) {
-            if let Built::Interior { children, .. } = node {
-                if depth < PARALLEL_FREE_DEPTH {
-                    let (a, b) = *children;
-                    rayon::join(|| free(a, depth + 1), || free(b, depth + 1));
-                }
-            }
-        }
-        free(self, 0)
     }
 
     /// The parts of an interior node's children, which become the
-    /// children of its wide node.
-    pub fn wide_children(&self) -> Vec<&Built> {
+    /// children of its wide node (none for a leaf); the node itself is
+    /// freed.
+    pub fn wide_children(self) -> Vec<Built> {
         let mut out = Vec::with_capacity(WIDTH);
         if let Built::Interior { children, .. } = self {
-            let (j, _) = best_split(&children.0, &children.1, WIDTH);
-            children.0.spread(j, &mut out);
-            children.1.spread(WIDTH - j, &mut out);
+            let (a, b) = *children;
+            let (j, _) = best_split(&a, &b, WIDTH);
+            a.spread(j, &mut out);
+            b.spread(WIDTH - j, &mut out);
         }
         out
     }

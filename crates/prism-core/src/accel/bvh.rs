@@ -23,6 +23,7 @@ type Fallback = crate::kernels::simd::Simd128;
 #[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
 type Fallback = crate::kernels::simd::Portable;
 use crate::kernels::{Aabb, Ray};
+use rayon::prelude::*;
 use std::mem::MaybeUninit;
 
 /// A child reference: a node index, or `LEAF | start << 3 | (count - 1)`.
@@ -58,6 +59,75 @@ struct Node {
 
 const _: () = assert!(std::mem::size_of::<Node>() == 256);
 const _: () = assert!(super::build::WIDTH == LANES);
+
+impl Node {
+    /// The node as it reads `offset` places further on in the array: its
+    /// children's node references moved as much (leaves and unused lanes
+    /// stay).
+    fn moved_by(mut self, offset: Ref) -> Node {
+        for c in &mut self.child[..self.valid.count_ones() as usize] {
+            if *c & LEAF == 0 {
+                *c += offset;
+            }
+        }
+        self
+    }
+}
+
+/// Trees over at least this many primitives collapse their top
+/// `PARALLEL_COLLAPSE_LEVELS` levels of wide nodes in parallel.
+const PARALLEL_COLLAPSE: usize = 1 << 16;
+const PARALLEL_COLLAPSE_LEVELS: usize = 2;
+
+/// Emits the binary subtree `node` as wide nodes at the end of `nodes`
+/// and returns its reference; the binary tree is freed as it goes. The
+/// order is pre-order: a node, then its children's subtrees in lane order.
+/// For the first `levels` levels the children's subtrees are collapsed in
+/// parallel, each into a vector of its own, and appended in lane order
+/// with their references moved: the same array one thread would write. (On
+/// one thread, a million triangles' tree took 12-17 ms to collapse and
+/// 5-19 ms more to free, the cold boxes read one by one.)
+fn collapse(nodes: &mut Vec<Node>, node: Built, levels: usize) -> Ref {
+    if let Built::Leaf { start, count, .. } = node {
+        return leaf_ref(start, count);
+    }
+    let kids = node.wide_children();
+    let here = nodes.len();
+    let empty = Aabb::EMPTY;
+    let mut boxes = Boxes8 {
+        b: [[0.0; LANES]; 6],
+    };
+    for (lane, b) in (0..LANES).map(|i| (i, kids.get(i).map_or(empty, |k| k.bounds()))) {
+        for axis in 0..3 {
+            boxes.b[2 * axis][lane] = b.min[axis];
+            boxes.b[2 * axis + 1][lane] = b.max[axis];
+        }
+    }
+    nodes.push(Node {
+        boxes,
+        child: [0; LANES],
+        valid: (1 << kids.len()) - 1,
+    });
+    if levels == 0 {
+        for (lane, kid) in kids.into_iter().enumerate() {
+            nodes[here].child[lane] = collapse(nodes, kid, 0);
+        }
+    } else {
+        let parts: Vec<(Ref, Vec<Node>)> = (kids.into_par_iter())
+            .map(|kid| {
+                let mut part = Vec::new();
+                let r = collapse(&mut part, kid, levels - 1);
+                (r, part)
+            })
+            .collect();
+        for (lane, (r, part)) in parts.into_iter().enumerate() {
+            let offset = nodes.len() as Ref;
+            nodes.extend(part.into_iter().map(|n| n.moved_by(offset)));
+            nodes[here].child[lane] = if r & LEAF != 0 { r } else { r + offset };
+        }
+    }
+    here as Ref
+}
 
 /// What a query does with the primitives of a leaf: `order[start..start +
 /// count]` of the order `Bvh::build` returned. `K` is the SIMD kernel the
@@ -117,9 +187,13 @@ impl Bvh {
             root: None,
             bounds: root.bounds(),
         };
-        bvh.root = Some(bvh.collapse(&root));
+        let levels = if order.len() >= PARALLEL_COLLAPSE {
+            PARALLEL_COLLAPSE_LEVELS
+        } else {
+            0
+        };
+        bvh.root = Some(collapse(&mut bvh.nodes, root, levels));
         bvh.nodes.shrink_to_fit();
-        root.free();
         (bvh, order)
     }
 
@@ -127,35 +201,6 @@ impl Bvh {
     /// box it was built over when none was left out.
     pub fn bounds(&self) -> Aabb {
         self.bounds
-    }
-
-    /// Emits `node` (and below) as wide nodes; returns its reference.
-    fn collapse(&mut self, node: &Built) -> Ref {
-        if let Built::Leaf { start, count, .. } = node {
-            return leaf_ref(*start, *count);
-        }
-        let kids = node.wide_children();
-        let here = self.nodes.len();
-        let empty = Aabb::EMPTY;
-        let mut boxes = Boxes8 {
-            b: [[0.0; LANES]; 6],
-        };
-        for (lane, b) in (0..LANES).map(|i| (i, kids.get(i).map_or(empty, |k| k.bounds()))) {
-            for axis in 0..3 {
-                boxes.b[2 * axis][lane] = b.min[axis];
-                boxes.b[2 * axis + 1][lane] = b.max[axis];
-            }
-        }
-        self.nodes.push(Node {
-            boxes,
-            child: [0; LANES],
-            valid: (1 << kids.len()) - 1,
-        });
-        for (lane, kid) in kids.iter().enumerate() {
-            let r = self.collapse(kid);
-            self.nodes[here].child[lane] = r;
-        }
-        here as Ref
     }
 
     /// Renumbers the leaves `0, 1, …` in the order of their starts and
@@ -558,6 +603,39 @@ mod tests {
         // Wide nodes, spread by SAH cost: nearly full (1000 leaves need at
         // least 143 nodes of eight; the binary tree has 999).
         assert!(bvh.node_count() < 200, "{}", bvh.node_count());
+    }
+
+    /// The parallel collapse writes the array one thread writes, node for
+    /// node and bit for bit (the tree is the same work's answer either way).
+    #[test]
+    fn a_parallel_collapse_is_the_serial_collapse() {
+        let mut seed = 7u32;
+        let mut coordinate = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1 << 24) as f32 * 100.0
+        };
+        let boxes: Vec<Aabb> = (0..20_000)
+            .map(|_| unit_box(Vec3::new(coordinate(), coordinate(), coordinate())))
+            .collect();
+        let collapsed = |levels: usize| {
+            let (root, order) = build_binary(boxes.len(), |i| boxes[i], SCALAR).unwrap();
+            let mut nodes = Vec::new();
+            let root = collapse(&mut nodes, root, levels);
+            let bits: Vec<(Vec<u32>, [Ref; LANES], u32)> = (nodes.iter())
+                .map(|n| {
+                    let boxes = n.boxes.b.iter().flatten().map(|x| x.to_bits());
+                    (boxes.collect(), n.child, n.valid)
+                })
+                .collect();
+            (root, order, bits)
+        };
+        let serial = collapsed(0);
+        // Three levels of wide nodes and more, so that two in parallel
+        // nest and leave serial levels below them.
+        assert!(serial.2.len() > 1 + 8 + 64, "{}", serial.2.len());
+        for levels in 1..=3 {
+            assert!(collapsed(levels) == serial, "{levels} levels");
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@ use super::polygon::Polygon;
 use super::solid::{Hull, Solid};
 use super::triangle::TriangleSet;
 use crate::diagnostics::{Diagnostic, Span};
+use crate::kernels::pages::huge_page_vec;
 use crate::scene::{CsgOp, Mesh, Node, Scene, Shape, SubsceneId, Transform, Tri};
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use rayon::prelude::*;
@@ -475,15 +476,27 @@ impl<'a> Flattener<'a> {
     /// place, so the arrays are not copied again and again as they grow.
     fn reserve_for(&mut self, mesh: &Mesh, tris: usize) {
         let set = &mut self.out.tris;
-        set.indices.reserve(tris);
+        reserve(&mut set.indices, tris);
         let vertices = mesh.positions.len().min(tris.saturating_mul(3));
-        set.positions.reserve(vertices);
+        reserve(&mut set.positions, vertices);
         if !mesh.normals.is_empty() {
-            set.normals.reserve(vertices);
+            reserve(&mut set.normals, vertices);
         }
         if !mesh.uvs.is_empty() {
-            set.uvs.reserve(vertices);
+            reserve(&mut set.uvs, vertices);
         }
+    }
+}
+
+/// Room for `extra` more items; the first room of a vector on huge pages
+/// (see `huge_page_vec`): a million-triangle mesh's corner indices and
+/// positions are 24 MB of fresh memory, whose 4 KiB page faults took most
+/// of their writing time.
+fn reserve<T>(v: &mut Vec<T>, extra: usize) {
+    if v.capacity() == 0 {
+        *v = huge_page_vec(extra);
+    } else {
+        v.reserve(extra);
     }
 }
 
