@@ -4,10 +4,11 @@
 
 mod lanes;
 
+use crate::kernels::lanes::truncate_lanes;
 use crate::kernels::pages::huge_page_vec;
 use crate::kernels::Aabb;
 use glam::{BVec4A, Vec3, Vec4, Vec4Swizzles};
-use lanes::{truncate_lanes, Counts};
+use lanes::Counts;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 

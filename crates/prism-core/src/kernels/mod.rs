@@ -14,9 +14,11 @@
 //! * `cpu`: run-time detection of AVX2 and AVX-512 (`has_avx2`,
 //!   `has_avx512`).
 //! * `pages`: the big arrays on transparent huge pages.
+//! * `lanes`: a float vector truncated to integers (`truncate_lanes`).
 
 mod aabb;
 pub mod cpu;
+pub mod lanes;
 pub mod pages;
 mod ray;
 pub mod simd;

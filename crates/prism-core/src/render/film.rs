@@ -1,7 +1,9 @@
 //! The rendered image in linear RGB, and its quantisation to 8 bits
 //! (SPEC section 5).
 
+use crate::kernels::lanes::truncate_lanes;
 use crate::scene::Color;
+use glam::Vec4;
 
 /// A `width × height` image of linear, unclamped RGB values; row 0 is the
 /// top of the image, pixels left to right within a row.
@@ -59,21 +61,47 @@ pub fn quantize_all(pixels: &[Color]) -> Vec<u8> {
     // Sized up front and filled in place: growing a 4K frame's 25 MB by
     // doubling, or pushing three bytes at a time, cost more than the
     // quantising.
+    // Four channels at a time in vector lanes (`quantize4`): one at a time,
+    // a 1920×1080 frame's 6.2 million channels took 30 ms of CPU.
     let mut out = vec![0u8; 3 * pixels.len()];
-    for (rgb, c) in out.chunks_exact_mut(3).zip(pixels) {
-        rgb.copy_from_slice(&[quantize(c.x), quantize(c.y), quantize(c.z)]);
+    let mut runs = pixels.chunks_exact(4);
+    let mut bytes = out.chunks_exact_mut(12);
+    for (b, run) in (&mut bytes).zip(&mut runs) {
+        let [p, q, r, s] = [0, 1, 2, 3].map(|k| run[k]);
+        let lanes = [
+            Vec4::new(p.x, p.y, p.z, q.x),
+            Vec4::new(q.y, q.z, r.x, r.y),
+            Vec4::new(r.z, s.x, s.y, s.z),
+        ];
+        for (b, v) in b.chunks_exact_mut(4).zip(lanes) {
+            b.copy_from_slice(&quantize4(v));
+        }
+    }
+    let rest = bytes.into_remainder().chunks_exact_mut(3);
+    for (rgb, c) in rest.zip(runs.remainder()) {
+        rgb.copy_from_slice(&c.to_array().map(quantize));
     }
     out
+}
+
+/// `quantize` of four channels: the same operations in vector lanes. The
+/// vector `max` gives 0 for a NaN lane (SSE's and SIMD128's pseudo-maximum
+/// return the second operand when the first is NaN, as `f32::max` does),
+/// and the conversion truncates, which on [0.5, 255.5] is the floor.
+fn quantize4(c: Vec4) -> [u8; 4] {
+    let x = c.max(Vec4::ZERO).min(Vec4::ONE) * 255.0 + 0.5;
+    truncate_lanes(x).map(|b| b as u8)
 }
 
 /// One channel to 8 bits: clamp to \[0,1\], then `floor(255·c + 0.5)` (halves
 /// round up), no gamma curve (SPEC 5). NaN, which no correct scene makes,
 /// becomes 0.
 pub fn quantize(c: f32) -> u8 {
-    if c.is_nan() {
-        return 0;
-    }
-    (255.0 * c.clamp(0.0, 1.0) + 0.5).floor() as u8
+    // After the clamp `255·c + 0.5` lies in [0.5, 255.5], where the cast's
+    // truncation is the floor; a NaN stays NaN through the clamp and casts
+    // to 0. (`floor` itself is a library call on x86-64's baseline, which
+    // has no rounding instruction.)
+    (255.0 * c.clamp(0.0, 1.0) + 0.5) as u8
 }
 
 #[cfg(test)]
@@ -105,6 +133,42 @@ mod tests {
         assert_eq!(quantize(0.5), 128);
         // 0.2 · 255 = 51.0 (+0.5 floors to 51).
         assert_eq!(quantize(0.2), 51);
+    }
+
+    /// The cast is the SPEC's `floor(255·c + 0.5)`, NaN as 0: at and a
+    /// few ulps around every rounding boundary `(k + 0.5) / 255`, on a fine
+    /// grid over [-0.5, 1.5], and at the special values.
+    #[test]
+    fn quantize_is_the_floor_of_the_spec() {
+        let spec = |c: f32| {
+            if c.is_nan() {
+                0
+            } else {
+                (255.0 * c.clamp(0.0, 1.0) + 0.5).floor() as u8
+            }
+        };
+        let near =
+            |c: f32| (-8..=8).map(move |d: i32| f32::from_bits(c.to_bits().wrapping_add_signed(d)));
+        let boundaries = (0..=256).flat_map(|k| near((k as f32 - 0.5) / 255.0));
+        let grid = (0..=1 << 20).map(|i| -0.5 + 2.0 * i as f32 / (1 << 20) as f32);
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::MIN,
+        ];
+        for c in boundaries
+            .chain(grid)
+            .chain(special.into_iter().flat_map(near))
+        {
+            assert_eq!(quantize(c), spec(c), "{c:e} ({:#x})", c.to_bits());
+        }
     }
 
     #[test]
