@@ -36,7 +36,7 @@ pub use stats::RayStats;
 pub use terms::TermChange;
 
 use crate::error::Error;
-use crate::geometry::{PacketSimd, World};
+use crate::geometry::{PacketSimd, Ray, SurfaceHit, World};
 use crate::scene::{Color, Scene};
 use glam::Vec2;
 use integrator::{Occluders, PixelState, Whitted};
@@ -206,6 +206,15 @@ struct TileJob<'a> {
     options: &'a RenderOptions,
 }
 
+/// The buffers `TileJob::block` fills for a block's pixels.
+#[derive(Default)]
+struct BlockScratch {
+    rngs: Vec<Rng>,
+    sums: Vec<Color>,
+    rays: Vec<Ray>,
+    hits: Vec<Option<SurfaceHit>>,
+}
+
 /// One tile's pixels (row-major within the tile) and counters.
 struct TileOutput {
     pixels: Vec<Color>,
@@ -223,13 +232,19 @@ impl TileJob<'_> {
             stats: RayStats::default(),
         };
         let mut occluders = Occluders::default();
+        // One set of a block's buffers for the whole tile: allocated per
+        // block, they were six allocations per 16 pixels.
+        let mut scratch = BlockScratch::default();
+        let mut block = Vec::with_capacity((BLOCK * BLOCK) as usize);
         for by in (tile.y0..tile.y1).step_by(BLOCK as usize) {
             for bx in (tile.x0..tile.x1).step_by(BLOCK as usize) {
-                let block: Vec<(u32, u32)> = (by..(by + BLOCK).min(tile.y1))
-                    .flat_map(|y| (bx..(bx + BLOCK).min(tile.x1)).map(move |x| (x, y)))
-                    .collect();
-                let colors = self.block(&block, &mut out.stats, &mut occluders);
-                for (&(x, y), c) in block.iter().zip(colors) {
+                block.clear();
+                block.extend(
+                    (by..(by + BLOCK).min(tile.y1))
+                        .flat_map(|y| (bx..(bx + BLOCK).min(tile.x1)).map(move |x| (x, y))),
+                );
+                let colors = self.block(&block, &mut scratch, &mut out.stats, &mut occluders);
+                for (&(x, y), &c) in block.iter().zip(colors) {
                     out.pixels[((y - tile.y0) * tw + (x - tile.x0)) as usize] = c;
                 }
             }
@@ -249,27 +264,38 @@ impl TileJob<'_> {
     /// intersected as one packet; each pixel keeps its own generator, used
     /// in the same order as when pixels were traced one by one, so the
     /// image does not depend on the grouping.
-    fn block(
+    fn block<'s>(
         &self,
         pixels: &[(u32, u32)],
+        scratch: &'s mut BlockScratch,
         stats: &mut RayStats,
         occluders: &mut Occluders,
-    ) -> Vec<Color> {
+    ) -> &'s [Color] {
         let samples = self.options.samples;
-        let mut rngs: Vec<Rng> = pixels.iter().map(|&(x, y)| Rng::for_pixel(x, y)).collect();
-        let mut sums = vec![Color::ZERO; pixels.len()];
-        let mut rays = Vec::with_capacity(pixels.len());
-        let mut hits = vec![None; pixels.len()];
+        let BlockScratch {
+            rngs,
+            sums,
+            rays,
+            hits,
+        } = scratch;
+        rngs.clear();
+        rngs.extend(pixels.iter().map(|&(x, y)| Rng::for_pixel(x, y)));
+        sums.clear();
+        sums.resize(pixels.len(), Color::ZERO);
+        hits.clear();
+        hits.resize(pixels.len(), None);
         for k in 0..samples {
             rays.clear();
-            for (&(x, y), rng) in pixels.iter().zip(&mut rngs) {
+            for (&(x, y), rng) in pixels.iter().zip(rngs.iter_mut()) {
                 rays.push(self.rays.ray(x, y, stratified(k, samples, rng)));
             }
             stats.camera += pixels.len() as u64;
             // AVX2 packets even where the CPU has AVX-512: see `PacketSimd`.
-            (self.world).intersect_packet_with(PacketSimd::Avx2, &rays, f32::INFINITY, &mut hits);
-            for ((ray, hit), (rng, sum)) in
-                rays.iter().zip(&hits).zip(rngs.iter_mut().zip(&mut sums))
+            (self.world).intersect_packet_with(PacketSimd::Avx2, rays, f32::INFINITY, hits);
+            for ((ray, hit), (rng, sum)) in rays
+                .iter()
+                .zip(hits.iter())
+                .zip(rngs.iter_mut().zip(sums.iter_mut()))
             {
                 let mut st = PixelState {
                     rng,
@@ -285,7 +311,10 @@ impl TileJob<'_> {
                 );
             }
         }
-        sums.into_iter().map(|s| s / samples as f32).collect()
+        for s in sums.iter_mut() {
+            *s /= samples as f32;
+        }
+        sums
     }
 
     /// The AOV value of the pixel: a fact of its centre ray's hit, or a
