@@ -74,7 +74,7 @@ impl Node {
     }
 }
 
-/// Trees over at least this many primitives collapse their top
+/// Trees of at least this many primitives collapse their top
 /// `PARALLEL_COLLAPSE_LEVELS` levels of wide nodes in parallel.
 const PARALLEL_COLLAPSE: usize = 1 << 16;
 const PARALLEL_COLLAPSE_LEVELS: usize = 2;
@@ -84,9 +84,9 @@ const PARALLEL_COLLAPSE_LEVELS: usize = 2;
 /// order is pre-order: a node, then its children's subtrees in lane order.
 /// For the first `levels` levels the children's subtrees are collapsed in
 /// parallel, each into a vector of its own, and appended in lane order
-/// with their references moved: the same array one thread would write. (On
-/// one thread, a million triangles' tree took 12-17 ms to collapse and
-/// 5-19 ms more to free, the cold boxes read one by one.)
+/// with their references moved: the same array one thread would write. (A
+/// million triangles' tree took 12-18 ms to collapse on one thread, the
+/// cold boxes read one by one, and 5-19 ms more to free.)
 fn collapse(nodes: &mut Vec<Node>, node: Built, levels: usize) -> Ref {
     if let Built::Leaf { start, count, .. } = node {
         return leaf_ref(start, count);
@@ -605,8 +605,8 @@ mod tests {
         assert!(bvh.node_count() < 200, "{}", bvh.node_count());
     }
 
-    /// The parallel collapse writes the array one thread writes, node for
-    /// node and bit for bit (the tree is the same work's answer either way).
+    /// The parallel collapse writes the array the serial one writes, node
+    /// for node and bit for bit.
     #[test]
     fn a_parallel_collapse_is_the_serial_collapse() {
         let mut seed = 7u32;

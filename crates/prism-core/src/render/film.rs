@@ -60,9 +60,9 @@ impl Film {
 pub fn quantize_all(pixels: &[Color]) -> Vec<u8> {
     // Sized up front and filled in place: growing a 4K frame's 25 MB by
     // doubling, or pushing three bytes at a time, cost more than the
-    // quantising.
-    // Four channels at a time in vector lanes (`quantize4`): one at a time,
-    // a 1920×1080 frame's 6.2 million channels took 30 ms of CPU.
+    // quantising. Four channels at a time in vector lanes (`quantize4`):
+    // one at a time, a 1920×1080 frame's 6.2 million channels took 30 ms of
+    // CPU.
     let mut out = vec![0u8; 3 * pixels.len()];
     let mut runs = pixels.chunks_exact(4);
     let mut bytes = out.chunks_exact_mut(12);
@@ -135,7 +135,8 @@ mod tests {
         assert_eq!(quantize(0.2), 51);
     }
 
-    /// The cast is the SPEC's `floor(255·c + 0.5)`, NaN as 0: at and a
+    /// The cast, alone and in lanes, is the SPEC's `floor(255·c + 0.5)`,
+    /// NaN as 0: at and a
     /// few ulps around every rounding boundary `(k + 0.5) / 255`, on a fine
     /// grid over [-0.5, 1.5], and at the special values.
     #[test]
@@ -168,6 +169,9 @@ mod tests {
             .chain(special.into_iter().flat_map(near))
         {
             assert_eq!(quantize(c), spec(c), "{c:e} ({:#x})", c.to_bits());
+            let lanes = quantize4(Vec4::new(c, 0.5, -c, f32::NAN));
+            let expected = [spec(c), 128, spec(-c), 0];
+            assert_eq!(lanes, expected, "{c:e} ({:#x})", c.to_bits());
         }
     }
 
