@@ -12,8 +12,9 @@ use crate::kernels::simd::{Triangles8, LANES};
 use crate::kernels::TriHit;
 #[cfg(test)]
 use crate::kernels::{intersect_edges, triangle::intersect};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
 use rayon::prelude::*;
+use std::ops::Add;
 
 /// All triangles of the world. `normals` and `uvs` are empty, or one per
 /// position (a zero normal means "use the face normal").
@@ -292,13 +293,16 @@ impl PackedTriangles {
     /// included: a call here made the hit records merge the two ways'
     /// corners through the stack, a store-forwarding stall.)
     #[inline(always)]
-    fn far_corners(&self, tri: usize, v1: Vec3, e1: Vec3, e2: Vec3) -> (Vec3, Vec3) {
+    fn far_corners<V>(&self, tri: usize, v1: V, e1: V, e2: V) -> (V, V)
+    where
+        V: Copy + Add<Output = V> + From<Vec3>,
+    {
         if self.rounded[tri / LANES] >> (tri % LANES) & 1 == 0 {
             return (v1 + e1, v1 + e2);
         }
         let at = (self.kept_corners).binary_search_by_key(&(tri as u32), |&(t, _)| t);
         let [v2, v3] = at.map_or([Vec3::NAN; 2], |i| self.kept_corners[i].1);
-        (v2, v3)
+        (v2.into(), v3.into())
     }
 
     /// Triangles whose corners are kept aside (see `PackedTriangles`).
@@ -358,35 +362,44 @@ impl PackedTriangles {
     #[inline(always)]
     fn spawn_error(
         &self,
-        p: Vec3,
-        err: Vec3,
-        [v1, v2, v3]: [Vec3; 3],
-        [e1, e2]: [Vec3; 2],
+        p: Vec3A,
+        err: Vec3A,
+        [v1, v2, v3]: [Vec3A; 3],
+        [e1, e2]: [Vec3A; 2],
         w: [f32; 3],
-        ng: Vec3,
+        ng: Vec3A,
     ) -> f32 {
         let edges = UNIT_ROUNDOFF * (w[1].abs() * e1.abs() + w[2].abs() * e2.abs());
+        // The lanes' `max` gives its second operand where either is NaN,
+        // the scalar one the other operand: the same here, as a hit's
+        // corners and weights are finite, and so are these differences.
         let reach = (p - v1).abs().max((p - v2).abs()).max((p - v3).abs());
         let s_abs = (1.0 + gamma(1)) * reach + err;
-        let clearance = PlaneClearance::of(e1, e2);
-        let base = ng.abs().dot(err + edges) + clearance.at(s_abs);
-        base * (1.0 + clearance.at(ng.abs()))
+        let clearance = PlaneClearance::of(e1.into(), e2.into());
+        let base = ng.abs().dot(err + edges) + clearance.at(s_abs.into());
+        base * (1.0 + clearance.at(ng.abs().into()))
     }
 
     /// The full hit record. The point is the barycentric combination of the
     /// vertices (not `o + t·d`), so its error bound (pbrt-v4 6.8.4) depends
     /// on the triangle's coordinates only, not on how far the ray came.
+    ///
+    /// Computed in the lanes of `Vec3A`: each lane performs the scalar
+    /// operation in the scalar order (a dot product adds `x` and `y` first,
+    /// then `z`; a cross product takes the same products), so the bits are
+    /// those of the per-component form, in fewer instructions.
     #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let [v1, e1, e2] = self.edges(tri);
+        let [v1, e1, e2] = self.blocks[tri / LANES].lane_a(tri % LANES);
         let (v2, v3) = self.far_corners(tri, v1, e1, e2);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
         let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
         let err = gamma(7) * abs_sum;
         // `e1`, `e2` are `v2 - v1`, `v3 - v1` as computed in f32.
-        let ng = e1.cross(e2).normalize_or(Vec3::Z);
+        let ng = e1.cross(e2).normalize_or(Vec3A::Z);
         let p_error = self.spawn_error(p, err, [v1, v2, v3], [e1, e2], w, ng);
+        let (p, ng) = (Vec3::from(p), Vec3::from(ng));
         let idx = self.indices.get(tri).copied().unwrap_or_default();
         let ns = if self.normals.is_empty() {
             ng
@@ -548,6 +561,53 @@ mod tests {
                 assert_eq!(got.ng, n.normalize());
             }
         }
+    }
+
+    /// The hit record computed in vector lanes is, bit for bit, the
+    /// per-component form of its formulas (point, geometric normal and
+    /// spawn error), on triangles from 1e-3 to 1e6 units, slivers included.
+    #[test]
+    fn the_lanes_hit_record_is_the_per_component_one() {
+        let mut rng = crate::kernels::test_rng::Rng(0x5eed_5afe);
+        let mut checked = 0;
+        for k in 0..4000 {
+            let scale = [1e-3, 1.0, 1e3, 1e6][k % 4];
+            let v1 = rng.tricky_vec(-scale, scale);
+            let v2 = v1 + rng.vec(-scale, scale) * [1.0, 1e-4][k % 2];
+            let v3 = v1 + rng.vec(-scale, scale);
+            let mut set = TriangleSet {
+                positions: vec![v1, v2, v3],
+                ..Default::default()
+            };
+            set.push([0, 1, 2], 0, 0);
+            let packed = PackedTriangles::new(set, &[0], &[(0, 1)]);
+            let (a, b) = (rng.f(0.0, 1.0), rng.f(0.0, 1.0));
+            let aim = v1 + a.min(1.0 - b) * (v2 - v1) + b * (v3 - v1);
+            let n = (v2 - v1).cross(v3 - v1);
+            let Some(hit) = intersect(aim + n, -n, v1, v2, v3, f32::INFINITY) else {
+                continue;
+            };
+            let [v1, e1, e2] = packed.edges(0);
+            let [_, v2, v3] = packed.vertices(0);
+            let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
+            let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
+            let abs_sum = (w[0] * v1).abs() + (w[1] * v2).abs() + (w[2] * v3).abs();
+            let err = gamma(7) * abs_sum;
+            let ng = e1.cross(e2).normalize_or(Vec3::Z);
+            let edges = UNIT_ROUNDOFF * (w[1].abs() * e1.abs() + w[2].abs() * e2.abs());
+            let reach = (p - v1).abs().max((p - v2).abs()).max((p - v3).abs());
+            let s_abs = (1.0 + gamma(1)) * reach + err;
+            let clearance = PlaneClearance::of(e1, e2);
+            let base = ng.abs().dot(err + edges) + clearance.at(s_abs);
+            let p_error = base * (1.0 + clearance.at(ng.abs()));
+            let got = packed.surface(0, hit);
+            let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+            assert_eq!(bits(got.p), bits(p), "triangle {k}");
+            assert_eq!(bits(got.ng), bits(ng), "triangle {k}");
+            assert_eq!(got.p_error.to_bits(), p_error.to_bits(), "triangle {k}");
+            checked += 1;
+        }
+        assert!(checked > 3000, "{checked} hits");
     }
 
     /// An edge that overflows f32 (corners near ±f32::MAX) cannot give its

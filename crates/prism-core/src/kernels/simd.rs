@@ -9,7 +9,7 @@
 //! sixteen rays in the lanes, with the same arithmetic per (ray, triangle).
 
 use super::triangle::intersect_edges;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 pub const LANES: usize = 8;
 
@@ -69,6 +69,19 @@ impl Triangles8 {
             Vec3::new(r[0][i], r[1][i], r[2][i]),
             Vec3::new(r[3][i], r[4][i], r[5][i]),
             Vec3::new(r[6][i], r[7][i], r[8][i]),
+        ]
+    }
+
+    /// `lane(i)` in vector lanes, gathered straight from the rows (a
+    /// `Vec3A` made from a `Vec3` just written to the stack would be one
+    /// wide read of three narrow writes, which the CPU cannot forward).
+    #[inline(always)]
+    pub fn lane_a(&self, i: usize) -> [Vec3A; 3] {
+        let r = &self.rows;
+        [
+            Vec3A::new(r[0][i], r[1][i], r[2][i]),
+            Vec3A::new(r[3][i], r[4][i], r[5][i]),
+            Vec3A::new(r[6][i], r[7][i], r[8][i]),
         ]
     }
 }
