@@ -390,7 +390,7 @@ impl PackedTriangles {
     /// those of the per-component form, in fewer instructions.
     #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let [v1, e1, e2] = self.blocks[tri / LANES].lane_a(tri % LANES);
+        let [v1, e1, e2] = self.blocks[tri / LANES].lane::<Vec3A>(tri % LANES);
         let (v2, v3) = self.far_corners(tri, v1, e1, e2);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;

@@ -9,7 +9,7 @@
 //! sixteen rays in the lanes, with the same arithmetic per (ray, triangle).
 
 use super::triangle::intersect_edges;
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 
 pub const LANES: usize = 8;
 
@@ -59,29 +59,19 @@ pub struct Triangles8 {
 }
 
 impl Triangles8 {
-    /// Lane `i`'s `[v1, e1, e2]`.
+    /// Lane `i`'s `[v1, e1, e2]`, as `Vec3` or as `Vec3A` (gathered straight
+    /// from the rows: a `Vec3A` made from a `Vec3` just written to the
+    /// stack would be one wide read of three narrow writes, which the CPU
+    /// cannot forward).
     #[inline(always)]
-    pub fn lane(&self, i: usize) -> [Vec3; 3] {
+    pub fn lane<V: From<[f32; 3]>>(&self, i: usize) -> [V; 3] {
         // Written out: `[0, 1, 2].map(…)` was left out of line in the
         // packets' hit records (0.77× there).
         let r = &self.rows;
         [
-            Vec3::new(r[0][i], r[1][i], r[2][i]),
-            Vec3::new(r[3][i], r[4][i], r[5][i]),
-            Vec3::new(r[6][i], r[7][i], r[8][i]),
-        ]
-    }
-
-    /// `lane(i)` in vector lanes, gathered straight from the rows (a
-    /// `Vec3A` made from a `Vec3` just written to the stack would be one
-    /// wide read of three narrow writes, which the CPU cannot forward).
-    #[inline(always)]
-    pub fn lane_a(&self, i: usize) -> [Vec3A; 3] {
-        let r = &self.rows;
-        [
-            Vec3A::new(r[0][i], r[1][i], r[2][i]),
-            Vec3A::new(r[3][i], r[4][i], r[5][i]),
-            Vec3A::new(r[6][i], r[7][i], r[8][i]),
+            V::from([r[0][i], r[1][i], r[2][i]]),
+            V::from([r[3][i], r[4][i], r[5][i]]),
+            V::from([r[6][i], r[7][i], r[8][i]]),
         ]
     }
 }
