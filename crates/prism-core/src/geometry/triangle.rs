@@ -275,9 +275,10 @@ impl PackedTriangles {
         self.blocks.len() * LANES
     }
 
-    /// Triangle `tri` as the tests take it: `[v1, e1, e2]`.
+    /// Triangle `tri` as the tests take it: `[v1, e1, e2]` (as `Vec3` or
+    /// `Vec3A`, see `Triangles8::lane`).
     #[inline(always)]
-    pub fn edges(&self, tri: usize) -> [Vec3; 3] {
+    pub fn edges<V: From<[f32; 3]>>(&self, tri: usize) -> [V; 3] {
         self.blocks[tri / LANES].lane(tri % LANES)
     }
 
@@ -390,7 +391,7 @@ impl PackedTriangles {
     /// those of the per-component form, in fewer instructions.
     #[inline(always)]
     pub fn surface(&self, tri: usize, hit: TriHit) -> SurfaceHit {
-        let [v1, e1, e2] = self.blocks[tri / LANES].lane::<Vec3A>(tri % LANES);
+        let [v1, e1, e2] = self.edges::<Vec3A>(tri);
         let (v2, v3) = self.far_corners(tri, v1, e1, e2);
         let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
         let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
@@ -587,7 +588,7 @@ mod tests {
             let Some(hit) = intersect(aim + n, -n, v1, v2, v3, f32::INFINITY) else {
                 continue;
             };
-            let [v1, e1, e2] = packed.edges(0);
+            let [v1, e1, e2]: [Vec3; 3] = packed.edges(0);
             let [_, v2, v3] = packed.vertices(0);
             let w = [1.0 - hit.alpha - hit.beta, hit.alpha, hit.beta];
             let p = w[0] * v1 + w[1] * v2 + w[2] * v3;
@@ -625,7 +626,7 @@ mod tests {
         };
         set.push([0, 1, 2], 0, 0);
         let packed = PackedTriangles::new(set, &[0], &[(0, 1)]);
-        assert_eq!(packed.edges(0)[1].x, f32::INFINITY);
+        assert_eq!(packed.edges::<Vec3>(0)[1].x, f32::INFINITY);
         assert_eq!(packed.kept_corner_count(), 1);
         assert_eq!(packed.vertices(0), corners);
     }
