@@ -47,7 +47,8 @@ pub enum Severity {
 }
 
 impl Severity {
-    fn label(self) -> &'static str {
+    /// `"warning"` or `"error"`, as the compiler-style text spells it.
+    pub fn label(self) -> &'static str {
         match self {
             Severity::Warning => "warning",
             Severity::Error => "error",
@@ -119,6 +120,21 @@ pub struct SourceFile {
     pub bytes: Arc<[u8]>,
 }
 
+/// Where a diagnostic points, in parts, for front ends that show it their
+/// own way (the Python package's exceptions, the browser page's list).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Location {
+    /// The file it is about: its span's file, or the path of a problem
+    /// with no place in a file; `None` for a problem of no file.
+    pub path: Option<PathBuf>,
+    /// 1-based line and column (in characters) of the span's start.
+    pub line: Option<usize>,
+    /// See `line`.
+    pub column: Option<usize>,
+    /// The text of that line, without its line break or trailing blanks.
+    pub source_line: Option<String>,
+}
+
 /// All files read while loading one scene, so spans can be printed later.
 #[derive(Clone, Default)]
 pub struct SourceMap {
@@ -175,6 +191,31 @@ impl SourceMap {
         (line, col)
     }
 
+    /// The span of `d` if it points into one of these files (a span from
+    /// another map is shown as if it had none).
+    fn span_of(&self, d: &Diagnostic) -> Option<Span> {
+        d.span.filter(|s| (s.file as usize) < self.files.len())
+    }
+
+    /// Where `d` points: the parts of the first line of `render`.
+    pub fn locate(&self, d: &Diagnostic) -> Location {
+        let Some(span) = self.span_of(d) else {
+            return Location {
+                path: d.path.clone(),
+                ..Location::default()
+            };
+        };
+        let file = self.file(span.file);
+        let (line, column) = self.line_col(span);
+        let text = String::from_utf8_lossy(&file.bytes);
+        Location {
+            path: Some(file.path.clone()),
+            line: Some(line),
+            column: Some(column),
+            source_line: text.lines().nth(line - 1).map(|l| l.trim_end().to_owned()),
+        }
+    }
+
     /// Formats a diagnostic as a compiler would:
     ///
     /// ```text
@@ -184,8 +225,8 @@ impl SourceMap {
     /// ```
     pub fn render(&self, d: &Diagnostic) -> String {
         let mut out = String::new();
-        match d.span {
-            Some(span) if (span.file as usize) < self.files.len() => {
+        match self.span_of(d) {
+            Some(span) => {
                 let file = self.file(span.file);
                 let (line, col) = self.line_col(span);
                 let _ = writeln!(
@@ -199,7 +240,7 @@ impl SourceMap {
                 );
                 let _ = write!(out, "{}", excerpt(&file.bytes, span, line, col));
             }
-            _ => {
+            None => {
                 let path = d
                     .path
                     .as_ref()
@@ -306,6 +347,34 @@ mod tests {
             text,
             "s.ray:2:17: error: expected a number, found `x`\n 2 | #shape_sphere 0 x 0 0 1\n   |                 ^\n"
         );
+    }
+
+    #[test]
+    fn a_location_is_the_rendered_first_line_in_parts() {
+        let m = map("#camera 0 0 0\r\n#shape_sphere 0 x 0 0 1  \r\n");
+        let d = Diagnostic::warning(Span::new(0, 31, 32), "odd");
+        assert!(m.render(&d).starts_with("s.ray:2:17: warning: odd\n"));
+        assert_eq!(
+            m.locate(&d),
+            Location {
+                path: Some(PathBuf::from("s.ray")),
+                line: Some(2),
+                column: Some(17),
+                source_line: Some("#shape_sphere 0 x 0 0 1".into()),
+            }
+        );
+        // No span: only the path; a span into another map counts as none.
+        let file = Diagnostic::file_error(Path::new("gone.ray"), "not found");
+        assert_eq!(
+            m.locate(&file),
+            Location {
+                path: Some(PathBuf::from("gone.ray")),
+                ..Location::default()
+            }
+        );
+        let elsewhere = Diagnostic::error(Span::new(3, 0, 1), "elsewhere");
+        assert_eq!(m.locate(&elsewhere), Location::default());
+        assert_eq!(m.render(&elsewhere), "prism: error: elsewhere\n");
     }
 
     #[test]

@@ -32,6 +32,6 @@ pub mod scene;
 #[cfg(test)]
 mod test_util;
 
-pub use diagnostics::{Diagnostic, FileId, Severity, SourceFile, SourceMap, Span};
+pub use diagnostics::{Diagnostic, FileId, Location, Severity, SourceFile, SourceMap, Span};
 pub use error::Error;
 pub use scene::Scene;

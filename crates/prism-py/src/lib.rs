@@ -17,7 +17,7 @@ use prism_core::render::{Aov, CancelToken, Control, Execution, Film, RayStats, R
 use prism_core::scene::{
     Attenuation, Camera, Color, FileRole, Light, LightKind, Scene as CoreScene, Summary,
 };
-use prism_core::{Diagnostic as CoreDiagnostic, Error, Severity, SourceMap};
+use prism_core::{Diagnostic as CoreDiagnostic, Error, SourceMap};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -105,37 +105,14 @@ impl Diagnostic {
 }
 
 fn diagnostic(d: &CoreDiagnostic, sources: &SourceMap) -> Diagnostic {
-    let located = d.span.filter(|s| (s.file as usize) < sources.len());
-    let (path, line, column, source_line) = match located {
-        Some(span) => {
-            let file = sources.file(span.file);
-            let (line, col) = sources.line_col(span);
-            let text = String::from_utf8_lossy(&file.bytes);
-            let source = text.lines().nth(line - 1).map(|l| l.trim_end().to_owned());
-            (
-                Some(file.path.display().to_string()),
-                Some(line),
-                Some(col),
-                source,
-            )
-        }
-        None => (
-            d.path.as_ref().map(|p| p.display().to_string()),
-            None,
-            None,
-            None,
-        ),
-    };
+    let at = sources.locate(d);
     Diagnostic {
-        severity: match d.severity {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-        },
+        severity: d.severity.label(),
         message: d.message.clone(),
-        path,
-        line,
-        column,
-        source_line,
+        path: at.path.map(|p| p.display().to_string()),
+        line: at.line,
+        column: at.column,
+        source_line: at.source_line,
         notes: d.notes.clone(),
         text: sources.render(d),
     }

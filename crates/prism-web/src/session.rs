@@ -4,7 +4,7 @@
 use prism_core::pipeline::{Prepared, RenderSettings, SceneInput};
 use prism_core::reader::MemoryFiles;
 use prism_core::render::{aov, Aov, CancelToken, Control, Execution, Film, RayStats, Region};
-use prism_core::{Diagnostic, Error, Severity, SourceMap};
+use prism_core::{Diagnostic, Error, SourceMap};
 
 /// The options the page offers (a subset of `prism render`'s).
 #[derive(Clone, Debug, PartialEq)]
@@ -71,24 +71,13 @@ pub struct Note {
 }
 
 fn note(d: &Diagnostic, sources: &SourceMap) -> Note {
-    let located = d.span.filter(|s| (s.file as usize) < sources.len());
-    let (path, line, column) = match located {
-        Some(span) => {
-            let (line, col) = sources.line_col(span);
-            let path = sources.file(span.file).path.display().to_string();
-            (Some(path), Some(line), Some(col))
-        }
-        None => (d.path.as_ref().map(|p| p.display().to_string()), None, None),
-    };
+    let at = sources.locate(d);
     Note {
-        severity: match d.severity {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-        },
+        severity: d.severity.label(),
         message: d.message.clone(),
-        path,
-        line,
-        column,
+        path: at.path.map(|p| p.display().to_string()),
+        line: at.line,
+        column: at.column,
         text: sources.render(d),
     }
 }
