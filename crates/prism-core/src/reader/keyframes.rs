@@ -161,18 +161,9 @@ mod tests {
     use super::*;
     use glam::{DVec3, DVec4};
     use std::path::Path;
-    use std::sync::Arc;
 
     fn key(text: &str) -> (Result<Animation, Diagnostic>, LoadContext) {
-        let path = Path::new("t.key");
-        let mut ctx = LoadContext::new(
-            path,
-            Arc::new(crate::reader::DiskFiles),
-            crate::reader::MAX_FILE_BYTES,
-        );
-        let file = ctx
-            .sources
-            .add(path.to_path_buf(), Arc::from(text.as_bytes()));
+        let (mut ctx, file) = crate::reader::test_read::context_with(Path::new("t.key"), text);
         (read(&mut ctx, file), ctx)
     }
 
@@ -205,13 +196,9 @@ mod tests {
     #[test]
     fn course_key_file_loads() {
         let path = &crate::test_util::shared_path("scenes/public/szhang37__Homework4/test.key");
-        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mut ctx = LoadContext::new(
-            path,
-            Arc::new(crate::reader::DiskFiles),
-            crate::reader::MAX_FILE_BYTES,
-        );
-        let file = ctx.sources.add(path.to_path_buf(), Arc::from(bytes));
+        let text =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let (mut ctx, file) = crate::reader::test_read::context_with(path, &text);
         let a = read(&mut ctx, file).unwrap();
         assert_eq!((a.parameters.len(), a.frames, a.duration), (18, 20, 10.0));
         assert_eq!(a.matrices.len(), 360);

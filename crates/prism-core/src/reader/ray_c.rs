@@ -1064,7 +1064,6 @@ mod tests {
     use crate::scene::Animation;
     use crate::test_util::{shared_path, temp_dir};
     use std::path::{Path, PathBuf};
-    use std::sync::Arc;
 
     struct Parsed {
         result: Result<Part, Diagnostic>,
@@ -1118,14 +1117,7 @@ mod tests {
     }
 
     fn parse_with(path: &Path, text: &str, setup: impl FnOnce(&mut Reader)) -> Parsed {
-        let mut ctx = LoadContext::new(
-            path,
-            Arc::new(crate::reader::DiskFiles),
-            crate::reader::MAX_FILE_BYTES,
-        );
-        let file = ctx
-            .sources
-            .add(path.to_path_buf(), Arc::from(text.as_bytes()));
+        let (mut ctx, file) = crate::reader::test_read::context_with(path, text);
         let text = ctx.text(file);
         let mut reader = Reader::new(&mut ctx, file, Role::TopLevel, &text);
         setup(&mut reader);

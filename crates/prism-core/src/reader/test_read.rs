@@ -12,12 +12,8 @@ pub struct Read {
     pub ctx: LoadContext,
 }
 
-/// Reads `text` as if it were the file `path`, with `reader`.
-pub fn read_text(
-    path: &Path,
-    text: &str,
-    reader: impl FnOnce(&mut LoadContext, FileId) -> Result<Part, Diagnostic>,
-) -> Read {
+/// A load of the file `path` whose text is `text`, before any reading.
+pub fn context_with(path: &Path, text: &str) -> (LoadContext, FileId) {
     let mut ctx = LoadContext::new(
         path,
         Arc::new(crate::reader::DiskFiles),
@@ -26,6 +22,16 @@ pub fn read_text(
     let file = ctx
         .sources
         .add(path.to_path_buf(), Arc::from(text.as_bytes()));
+    (ctx, file)
+}
+
+/// Reads `text` as if it were the file `path`, with `reader`.
+pub fn read_text(
+    path: &Path,
+    text: &str,
+    reader: impl FnOnce(&mut LoadContext, FileId) -> Result<Part, Diagnostic>,
+) -> Read {
+    let (mut ctx, file) = context_with(path, text);
     let result = reader(&mut ctx, file);
     Read { result, ctx }
 }
