@@ -2,20 +2,8 @@
 //! rendered: an error or warnings, never a panic or a hang.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use prism_core::reader::{load_as, LoadOptions, MemoryFiles};
 use prism_core::scene::Format;
-use std::path::Path;
-use std::sync::Arc;
 
-fuzz_target!(|data: &[u8]| {
-    let loaded = load_as(
-        Format::RayA2,
-        Path::new("fuzz.ray"),
-        Arc::from(data),
-        Arc::new(MemoryFiles::new()),
-        &LoadOptions::default(),
-    );
-    for d in loaded.all_diagnostics() {
-        let _ = loaded.sources.render(d);
-    }
-});
+mod read_as;
+
+fuzz_target!(|data: &[u8]| read_as::read_as(Format::RayA2, "fuzz.ray", data));
