@@ -180,10 +180,7 @@ impl SourceMap {
     pub fn line_col(&self, span: Span) -> (usize, usize) {
         let bytes = &self.file(span.file).bytes;
         let at = (span.start as usize).min(bytes.len());
-        let line_start = bytes[..at]
-            .iter()
-            .rposition(|&b| b == b'\n')
-            .map_or(0, |p| p + 1);
+        let (line_start, _) = line_around(bytes, at);
         let line = 1 + bytes[..line_start].iter().filter(|&&b| b == b'\n').count();
         let col = 1 + String::from_utf8_lossy(&bytes[line_start..at])
             .chars()
@@ -207,12 +204,18 @@ impl SourceMap {
         };
         let file = self.file(span.file);
         let (line, column) = self.line_col(span);
-        let text = String::from_utf8_lossy(&file.bytes);
+        let (start, end) = line_around(&file.bytes, (span.start as usize).min(file.bytes.len()));
+        // An empty last line (after the file's final line break) is no line.
+        let source_line = (start < file.bytes.len()).then(|| {
+            String::from_utf8_lossy(&file.bytes[start..end])
+                .trim_end()
+                .to_owned()
+        });
         Location {
             path: Some(file.path.clone()),
             line: Some(line),
             column: Some(column),
-            source_line: text.lines().nth(line - 1).map(|l| l.trim_end().to_owned()),
+            source_line,
         }
     }
 
@@ -262,18 +265,25 @@ const EXCERPT_CHARS: usize = 120;
 /// How much of the line before the column a cut excerpt keeps.
 const EXCERPT_BEFORE: usize = 40;
 
+/// The bytes of the line holding offset `at` (at most `bytes.len()`), as
+/// a range without its `\n`.
+fn line_around(bytes: &[u8], at: usize) -> (usize, usize) {
+    let start = bytes[..at]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |p| p + 1);
+    let end = bytes[at..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |p| at + p);
+    (start, end)
+}
+
 /// The source line of `span` (at `line`, `col`) and a caret line under
 /// it: ` 12 | text` and `    |   ^^^`.
 fn excerpt(bytes: &[u8], span: Span, line: usize, col: usize) -> String {
     let start = (span.start as usize).min(bytes.len());
-    let line_start = bytes[..start]
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |p| p + 1);
-    let line_end = bytes[start..]
-        .iter()
-        .position(|&b| b == b'\n')
-        .map_or(bytes.len(), |p| start + p);
+    let (line_start, line_end) = line_around(bytes, start);
     let text: Vec<char> = String::from_utf8_lossy(&bytes[line_start..line_end])
         .trim_end_matches('\r')
         .chars()
